@@ -1,0 +1,1 @@
+//! Polhemus 3SPACE ISOTRAK II support (in progress).

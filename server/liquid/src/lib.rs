@@ -1,0 +1,14 @@
+//! The particle-volume model of virtual liquid (see `shared/model/particle-volume-model.md`;
+//! equation numbers in comments and tests are that document's).
+//!
+//! Owns: container geometry (exact and tabulated), falling particles as exact parabolas,
+//! sources, capture, outflow, displacement and scooping, and the world step with its ledger.
+//! Must not touch: IO, threads, clocks, serialisation. Deterministic for a seed and inputs;
+//! `World::step` never panics and does not allocate after warm-up.
+
+pub mod geometry;
+pub mod pose;
+pub mod scene;
+
+pub use geometry::{Cavity, MeshError};
+pub use pose::Pose;
