@@ -12,3 +12,22 @@ pub mod scene;
 
 pub use geometry::{Cavity, MeshError};
 pub use pose::Pose;
+
+mod build;
+mod capture;
+mod container;
+mod dipping;
+pub mod events;
+pub mod ledger;
+mod outflow;
+pub mod particles;
+mod rng;
+mod source;
+mod world;
+
+pub use container::{Container, ML_PER_M3};
+pub use events::ParticleEvent;
+pub use ledger::Ledger;
+pub use scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
+pub use source::Source;
+pub use world::{InputError, MAX_PARTICLES, StepReport, World};

@@ -1,1 +1,121 @@
-//! placeholder
+//! The description of a world as plain values: what `World::new` validates and builds from.
+//! Owns the scene types and their validation errors; knows nothing of JSON or files.
+
+use crate::Pose;
+use glam::DVec3;
+
+/// How an over-full container releases its excess (eqs. 2.18-2.19).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OutflowLaw {
+    /// The thesis's rule: the whole excess leaves as particles in one step.
+    Instant,
+    /// A rate-limited pour over the rim: the flow follows a sharp-crested weir,
+    /// `Q = Cd · (2/3) · b · sqrt(2 g) · head^(3/2)`, with `head` the liquid's height above F
+    /// and `b` the mouth's width, so that a fast flip empties a cup over a plausible time.
+    Weir { discharge_coefficient: f64 },
+}
+
+impl OutflowLaw {
+    /// 0.62 is the textbook discharge coefficient of a sharp-crested weir.
+    pub const DEFAULT_WEIR: OutflowLaw = OutflowLaw::Weir { discharge_coefficient: 0.62 };
+}
+
+/// A container's shape, in its local frame: origin at the centre of the base, +y its axis,
+/// the mouth at the top. Lengths in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Cylinder { radius: f64, height: f64, segments: u32 },
+    Frustum { bottom_radius: f64, top_radius: f64, height: f64, segments: u32 },
+    Box { size: DVec3 },
+    Bowl { radius: f64, depth: f64, segments: u32, rings: u32 },
+    Lathe { profile: Vec<(f64, f64)>, segments: u32 },
+    Mesh { vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>, mouth: Vec<u32> },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContainerSpec {
+    pub id: String,
+    /// Fixed containers ignore pose commands after the scene is built.
+    pub movable: bool,
+    pub shape: Shape,
+    pub pose: Pose,
+    pub volume_ml: f64,
+}
+
+/// A tap: emits particles at `position` with `velocity` at `rate_ml_per_s` while `on`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceSpec {
+    pub id: String,
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub rate_ml_per_s: f64,
+    pub on: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub gravity: DVec3,
+    /// N of section 1: particles per mL when liquid changes state.
+    pub particles_per_ml: f64,
+    /// Particles that fall below this height are removed and counted as spilled.
+    pub ground_y: f64,
+    /// The fixed step Δt in seconds.
+    pub dt: f64,
+    /// Seed of the emission jitter; same seed and inputs give the same world, bit for bit.
+    pub seed: u64,
+    /// Standard deviation of the jitter added once to each emitted particle's velocity (m/s):
+    /// the thesis's spreading by air drag (section 1, R_i), drawn at emission.
+    pub jitter_m_per_s: f64,
+    pub outflow: OutflowLaw,
+    /// The worst level error a container's level model may make, in millimetres.
+    pub level_error_budget_mm: f64,
+    pub sources: Vec<SourceSpec>,
+    pub containers: Vec<ContainerSpec>,
+}
+
+impl Default for Scene {
+    fn default() -> Scene {
+        Scene {
+            gravity: DVec3::new(0.0, -9.81, 0.0),
+            // The thesis's 10 particles per cc (section 1).
+            particles_per_ml: 10.0,
+            ground_y: 0.0,
+            // 1 kHz: a 10 m/s stream moves 1 cm a step, small against a cup's mouth.
+            dt: 1e-3,
+            seed: 1,
+            // A few cm/s: a visible spread of the stream without scattering it.
+            jitter_m_per_s: 0.02,
+            outflow: OutflowLaw::DEFAULT_WEIR,
+            // Half a millimetre is below what a viewer can see on a cup.
+            level_error_budget_mm: 0.5,
+            sources: Vec::new(),
+            containers: Vec::new(),
+        }
+    }
+}
+
+/// Why a scene cannot be built. Each names the field or item at fault.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneError {
+    /// A number that must be finite (and in range) is not: `field` names it.
+    InvalidNumber { field: String, reason: String },
+    DuplicateId { kind: &'static str, id: String },
+    Shape { container: String, error: crate::MeshError },
+    /// More than `limit` of something (containers, sources) for one world.
+    TooMany { kind: &'static str, limit: usize },
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SceneError::InvalidNumber { field, reason } => write!(f, "{field}: {reason}"),
+            SceneError::DuplicateId { kind, id } => write!(f, "two {kind}s have the id {id:?}"),
+            SceneError::Shape { container, error } => {
+                write!(f, "container {container:?}: shape: {error}")
+            }
+            SceneError::TooMany { kind, limit } => write!(f, "more than {limit} {kind}s"),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}

@@ -1,0 +1,144 @@
+//! Moving particles over a step: capture through a mouth (eqs. 2.6-2.7), deflection off an
+//! outer wall, and removal below the ground. The particle's path over the step is tested in
+//! each container's moving frame, so fast tilts and fast streams cannot tunnel.
+//! Owns the broad phase; volumes change only by whole particles here.
+
+use crate::World;
+use crate::events::ParticleEvent;
+use crate::geometry::Sphere;
+use glam::DVec3;
+
+/// How long a particle poured out of a container is ignored by that container: long enough
+/// to clear the rim it left from, short against the time to fall back into the same mouth.
+const RECAPTURE_GRACE_S: f64 = 0.05;
+/// A deflected particle restarts this far outside the wall, so that it does not hit the same
+/// face again from rounding.
+const WALL_CLEARANCE_M: f64 = 5e-4;
+/// A particle that lands on a nearly level outer face (an upturned base) is pushed off its
+/// edge at this speed, as liquid would run off.
+const RUN_OFF_SPEED_M_PER_S: f64 = 0.1;
+
+/// Per-step buffers, sized once for the scene's containers.
+#[derive(Clone, Debug)]
+pub(crate) struct Scratch {
+    /// Each container's world box swept over the step: the broad phase.
+    swept: Vec<(DVec3, DVec3)>,
+}
+
+impl Scratch {
+    pub(crate) fn new(containers: usize) -> Scratch {
+        Scratch { swept: vec![(DVec3::ZERO, DVec3::ZERO); containers] }
+    }
+}
+
+fn sphere_box(sphere: Sphere) -> (DVec3, DVec3) {
+    (sphere.center - DVec3::splat(sphere.radius), sphere.center + DVec3::splat(sphere.radius))
+}
+
+enum Hit {
+    Mouth { container: usize },
+    Wall { container: usize, t: f64, face: u32 },
+}
+
+/// Advances every particle from `start` to `end`; returns how many landed (spilled).
+pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 {
+    for (c, container) in world.containers.iter().enumerate() {
+        let before = Sphere {
+            center: container.pose_before.to_world(container.cavity.bounding_sphere().center),
+            radius: container.derived.sphere.radius,
+        };
+        let (a_min, a_max) = sphere_box(before);
+        let (b_min, b_max) = sphere_box(container.derived.sphere);
+        world.scratch.swept[c] = (a_min.min(b_min), a_max.max(b_max));
+    }
+    let gravity = world.gravity;
+    let per_particle_ml = 1.0 / world.particles_per_ml;
+    let mut spilled = 0;
+    let mut i = 0;
+    while i < world.particles.len() {
+        let from_time = start.max(world.particles.t0[i]);
+        let a = world.particles.position_at(i, from_time, gravity);
+        let b = world.particles.position_at(i, end, gravity);
+        let origin = world.particles.origin[i];
+        let in_grace = end - world.particles.t0[i] < RECAPTURE_GRACE_S;
+        let (seg_min, seg_max) = (a.min(b), a.max(b));
+        let mut best: Option<(f64, Hit)> = None;
+        for (c, container) in world.containers.iter().enumerate() {
+            let (box_min, box_max) = world.scratch.swept[c];
+            if seg_max.cmplt(box_min).any() || seg_min.cmpgt(box_max).any() {
+                continue;
+            }
+            if in_grace && origin == c as u32 {
+                continue;
+            }
+            let a_local = container.pose_before.to_local(a);
+            let b_local = container.pose.to_local(b);
+            let hit = match container.cavity.segment_entry(a_local, b_local) {
+                Some(entry) if entry.through_mouth => Some((entry.t, Hit::Mouth { container: c })),
+                Some(entry) => Some((entry.t, Hit::Wall { container: c, t: entry.t, face: entry.face })),
+                // Already inside without crossing a face this step (it started inside after a
+                // teleport of the container): it is in the liquid's space, so it joins it.
+                None if container.cavity.contains(b_local) => Some((1.0, Hit::Mouth { container: c })),
+                None => None,
+            };
+            if let Some((t, hit)) = hit
+                && best.as_ref().is_none_or(|(best_t, _)| t < *best_t)
+            {
+                best = Some((t, hit));
+            }
+        }
+        match best {
+            Some((_, Hit::Mouth { container })) => {
+                let id = world.particles.id[i];
+                world.containers[container].volume_ml += per_particle_ml;
+                world.events.push(ParticleEvent::Captured { id, container: container as u32 });
+                world.particles.swap_remove(i);
+                continue;
+            }
+            Some((_, Hit::Wall { container, t, face })) => {
+                deflect(world, i, container, from_time, end, t, face);
+                world.report.deflections += 1;
+            }
+            None => {}
+        }
+        if world.particles.position_at(i, end, gravity).y < world.ground_y {
+            let id = world.particles.id[i];
+            world.events.push(ParticleEvent::Landed { id });
+            world.particles.swap_remove(i);
+            spilled += 1;
+            continue;
+        }
+        i += 1;
+    }
+    spilled
+}
+
+/// A particle that strikes an outer wall stops there and slides off: it restarts at the point
+/// of contact, just outside the face, with the wall's velocity plus the part of its own
+/// velocity along the face. It stays a particle, so the ledger is untouched.
+fn deflect(world: &mut World, i: usize, c: usize, from_time: f64, end: f64, t: f64, face: u32) {
+    let container = &world.containers[c];
+    let gravity = world.gravity;
+    let a_local = container.pose_before.to_local(world.particles.position_at(i, from_time, gravity));
+    let b_local = container.pose.to_local(world.particles.position_at(i, end, gravity));
+    let contact_local = a_local + (b_local - a_local) * t;
+    let normal = container.pose.orientation * container.cavity.face_planes()[face as usize].normal;
+    let hit_time = from_time + (end - from_time) * t;
+    let wall_velocity = container.point_velocity(contact_local, world.dt);
+    let relative = world.particles.velocity_at(i, hit_time, gravity) - wall_velocity;
+    let mut along = relative - normal * relative.dot(normal).min(0.0);
+    if normal.y > 0.9 && along.length() < RUN_OFF_SPEED_M_PER_S {
+        let centre = container.pose.to_world(container.cavity.centroid());
+        let contact = container.pose.to_world(contact_local);
+        let outward = contact - centre;
+        let outward = (outward - normal * outward.dot(normal)).normalize_or(DVec3::X);
+        along += outward * RUN_OFF_SPEED_M_PER_S;
+    }
+    let p0 = container.pose.to_world(contact_local) + normal * WALL_CLEARANCE_M;
+    let v0 = wall_velocity + along;
+    let id = world.particles.id[i];
+    world.particles.p0[i] = p0;
+    world.particles.v0[i] = v0;
+    world.particles.t0[i] = end;
+    world.events.push(ParticleEvent::Emitted { id, p0, v0, t0: end });
+}

@@ -1,0 +1,150 @@
+//! Liquid against liquid (section 2.2.2-2.2.4): a container dipped into another's liquid
+//! displaces it and raises its level (2.8-2.12), and when its outflow point goes under the
+//! surface, liquid flows in (2.13-2.17). Any container may be dipped into any other.
+//! Owns the host assignment of the current step and the implicit level solve.
+
+use crate::World;
+use crate::container::Container;
+
+const NO_HOST: u32 = u32::MAX;
+
+/// Per-step buffers, sized once for the scene's containers.
+#[derive(Clone, Debug)]
+pub(crate) struct Scratch {
+    /// `host_of[i]`: the container whose liquid container i is dipped into this step.
+    host_of: Vec<u32>,
+    is_host: Vec<bool>,
+}
+
+impl Scratch {
+    pub(crate) fn new(containers: usize) -> Scratch {
+        Scratch { host_of: vec![NO_HOST; containers], is_host: vec![false; containers] }
+    }
+
+    pub(crate) fn is_host(&self, i: usize) -> bool {
+        self.is_host[i]
+    }
+}
+
+/// Assigns hosts, then lets liquid flow into dipped containers whose mouth is submerged.
+pub(crate) fn interact(world: &mut World) {
+    assign_hosts(&world.containers, &mut world.dipping);
+    let count = world.containers.len();
+    for dipped in 0..count {
+        let host = world.dipping.host_of[dipped];
+        if host != NO_HOST {
+            inflow(&mut world.containers, &world.dipping, host as usize, dipped);
+        }
+    }
+}
+
+/// Container i is dipped into j (eq. 2.8) when the bottom of i is below j's surface and
+/// inside j's cavity. Each container has one host at most, and two containers are never
+/// each other's host.
+fn assign_hosts(containers: &[Container], scratch: &mut Scratch) {
+    scratch.host_of.fill(NO_HOST);
+    scratch.is_host.fill(false);
+    for (i, dipped) in containers.iter().enumerate() {
+        let lowest = dipped.lowest_point_world();
+        for (j, host) in containers.iter().enumerate() {
+            let Some(surface_y) = host.derived.surface_y else { continue };
+            if i == j || dipped.derived.bottom_y >= surface_y || scratch.host_of[j] == i as u32 {
+                continue;
+            }
+            let (a, b) = (dipped.derived.sphere, host.derived.sphere);
+            if (a.center - b.center).length() > a.radius + b.radius {
+                continue;
+            }
+            if host.cavity.contains(host.pose.to_local(lowest)) {
+                scratch.host_of[i] = j as u32;
+                scratch.is_host[j] = true;
+                break;
+            }
+        }
+    }
+}
+
+/// Σ U_2j (eq. 2.9) at the world height `y`: the volume of every container dipped into
+/// `host` below `y`, by eq. 2.12 with the thesis's V⁺ = V (walls of no thickness).
+pub(crate) fn displacement_ml(containers: &[Container], scratch: &Scratch, host: usize, y: f64) -> f64 {
+    if !scratch.is_host[host] {
+        return 0.0;
+    }
+    scratch
+        .host_of
+        .iter()
+        .enumerate()
+        .filter(|&(_, &h)| h == host as u32)
+        .map(|(i, _)| containers[i].volume_below_world(y))
+        .sum()
+}
+
+/// The host's surface height with its dipped containers in place: the root of
+/// `v_2(H) − U_2(H) = V_2` (eqs. 2.11-2.12). Both terms grow with H, and the host's
+/// cross-section is never smaller than what is dipped into it, so the function is monotone:
+/// bracket it by the host's height range and close in with regula falsi (Illinois), which
+/// cannot leave the bracket and so cannot diverge.
+pub(crate) fn host_surface_y(containers: &[Container], scratch: &Scratch, host: usize) -> f64 {
+    let c = &containers[host];
+    let target = c.volume_ml;
+    let f = |y: f64| c.volume_below_world(y) - displacement_ml(containers, scratch, host, y) - target;
+    let (low, high) = c.cavity.height_range(c.derived.up_local);
+    let (mut a, mut b) = (c.pose.position.y + low, c.pose.position.y + high);
+    let (mut fa, mut fb) = (f(a), f(b));
+    if fb <= 0.0 {
+        return b;
+    }
+    if fa >= 0.0 {
+        return a;
+    }
+    let tolerance = 1e-12 * (b - a).max(1e-9);
+    let mut side = 0i8;
+    for _ in 0..100 {
+        if b - a <= tolerance {
+            break;
+        }
+        let y = ((a * fb - b * fa) / (fb - fa)).clamp(a, b);
+        let fy = f(y);
+        if fy == 0.0 {
+            return y;
+        }
+        if (fy < 0.0) == (fa < 0.0) {
+            a = y;
+            fa = fy;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = y;
+            fb = fy;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Inflow (2.13-2.17): when the host's surface is above the dipped container's outflow point
+/// F_1, liquid flows in until the host's surface falls to F_1 (2.14-2.16) or the dipped
+/// container is full at V_m1 (2.17). The total is conserved (2.16).
+fn inflow(containers: &mut [Container], scratch: &Scratch, host: usize, dipped: usize) {
+    let surface_y = host_surface_y(containers, scratch, host);
+    let outflow_y = containers[dipped].derived.outflow_world.y;
+    if surface_y <= outflow_y {
+        return;
+    }
+    let room = (containers[dipped].derived.max_volume_ml - containers[dipped].volume_ml).max(0.0);
+    if room <= 0.0 {
+        return;
+    }
+    // Liquid of the host above F_1's height (the left side of 2.13).
+    let host_at_outflow = containers[host].volume_below_world(outflow_y)
+        - displacement_ml(containers, scratch, host, outflow_y);
+    let above = (containers[host].volume_ml - host_at_outflow).max(0.0);
+    let moved = above.min(room).min(containers[host].volume_ml);
+    containers[host].volume_ml -= moved;
+    containers[dipped].volume_ml += moved;
+}

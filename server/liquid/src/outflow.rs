@@ -1,0 +1,78 @@
+//! Outflow (section 2.2.5, eqs. 2.18-2.19): a container holding more than its maximum volume
+//! V_m at its pose releases the excess as particles from its outflow point F, with the
+//! container's velocity at F. How fast is the outflow law's business (instant or weir).
+//! Owns the conversion of released volume to whole particles and the carried remainder.
+
+use crate::World;
+use crate::container::{Container, ML_PER_M3};
+use crate::dipping;
+use crate::scene::OutflowLaw;
+use crate::world::MAX_PARTICLES;
+
+/// Pours every over-full container; particles are stamped with times inside the step that
+/// ends at `end`, so that a steady pour leaves as a stream rather than clumps.
+pub(crate) fn pour(world: &mut World, end: f64) {
+    let gravity = world.gravity.length();
+    for c in 0..world.containers.len() {
+        let container = &world.containers[c];
+        let outflow_y = container.derived.outflow_world.y;
+        let displaced = dipping::displacement_ml(&world.containers, &world.dipping, c, outflow_y);
+        // Eq. 2.18: V⁽¹⁾ + U > V_m.
+        let excess = container.volume_ml + displaced - container.derived.max_volume_ml;
+        if excess <= 0.0 {
+            continue;
+        }
+        let released = match world.outflow {
+            OutflowLaw::Instant => excess,
+            OutflowLaw::Weir { discharge_coefficient } => {
+                let surface_y = if world.dipping.is_host(c) {
+                    dipping::host_surface_y(&world.containers, &world.dipping, c)
+                } else {
+                    container.level_world(container.volume_ml)
+                };
+                let head = (surface_y - outflow_y).max(0.0);
+                let rate_ml_per_s = weir_rate_m3_per_s(container, discharge_coefficient, gravity, head) * ML_PER_M3;
+                excess.min(rate_ml_per_s * world.dt)
+            }
+        }
+        .min(container.volume_ml);
+        release(world, c, released, end);
+    }
+}
+
+/// Sharp-crested weir: `Q = Cd · (2/3) · b · sqrt(2 g) · head^(3/2)`, with the crest width b
+/// taken as the diameter of a circle of the mouth's area.
+fn weir_rate_m3_per_s(container: &Container, cd: f64, gravity: f64, head: f64) -> f64 {
+    let width = 2.0 * (container.cavity.mouth().area / std::f64::consts::PI).sqrt();
+    cd * (2.0 / 3.0) * width * (2.0 * gravity).sqrt() * head.powf(1.5)
+}
+
+/// Takes `released` mL out of container `c` and emits the whole particles it makes
+/// (eq. 2.19), carrying the remainder in the container.
+fn release(world: &mut World, c: usize, released: f64, end: f64) {
+    let n = world.particles_per_ml;
+    let container = &mut world.containers[c];
+    container.volume_ml -= released;
+    let owed_ml = container.outflow_carry_ml + released;
+    let mut whole = (owed_ml * n).floor() as u64;
+    let room = MAX_PARTICLES.saturating_sub(world.particles.len()) as u64;
+    if whole > room {
+        world.report.emissions_deferred += whole - room;
+        whole = room;
+    }
+    container.outflow_carry_ml = owed_ml - whole as f64 / n;
+    if whole == 0 {
+        return;
+    }
+    let outflow_local = container.derived.outflow_local;
+    let velocity = container.point_velocity(outflow_local, world.dt);
+    // Start just outside the rim, away from the mouth's centre, so the wall below F is clear.
+    let mouth = container.cavity.mouth();
+    let outward = (outflow_local - mouth.centroid).normalize_or_zero();
+    let p_start = container.pose.to_world(outflow_local + outward * 1e-3);
+    let dt = world.dt;
+    for k in 0..whole {
+        let t0 = end - dt * (k as f64 + 0.5) / whole as f64;
+        world.spawn(p_start - velocity * (end - t0), velocity, t0, c as u32);
+    }
+}
