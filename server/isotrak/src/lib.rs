@@ -1,1 +1,11 @@
-//! Polhemus 3SPACE ISOTRAK II support (in progress).
+//! Polhemus 3SPACE ISOTRAK II support.
+//!
+//! - [`codec`]: the protocol as pure functions and an incremental [`codec::Decoder`]; no IO.
+//! - [`pose`]: the small rotation maths the codec and the emulator share.
+//! - [`driver`]: a blocking driver on its own thread over `serialport`, with a watchdog and
+//!   reconnection, delivering timestamped samples through a channel.
+//! - [`emulator`]: a tracker that speaks the protocol on a pseudo-terminal, with scripted
+//!   motion and fault injection (the `isotrak-emu` binary is a thin CLI over it).
+
+pub mod codec;
+pub mod pose;
