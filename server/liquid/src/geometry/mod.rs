@@ -1,7 +1,23 @@
-//! Container geometry: a validated closed cavity mesh and exact queries on it.
-//! (Work in progress: the signatures below are the contract the world is written against.)
+//! Container geometry: a validated closed cavity mesh and exact queries on it, plus the
+//! per-container choice between the exact kernel and a look-up table (thesis 2.1.4).
+//!
+//! - [`mesh`]: validation of a cavity mesh and everything precomputed from it.
+//! - [`clip`]: clipping the cavity by a half-space (volume 2.4, section area, section polygon)
+//!   and a segment by the faces (capture, 2.2.1).
+//! - [`level`]: the level for a volume (2.3), the outflow point (2.2) and the maximum volume.
+//! - [`shapes`]: built-in containers.
+//! - [`table`]: the look-up tables and [`LevelModel`].
+
+mod clip;
+mod level;
+mod mesh;
+pub mod shapes;
+mod table;
 
 use glam::DVec3;
+
+pub use mesh::Cavity;
+pub use table::{LevelMethod, LevelModel};
 
 /// A plane `normal · x = offset`, normal unit and pointing out of the cavity.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,158 +57,128 @@ pub struct SegmentEntry {
     pub through_mouth: bool,
 }
 
+/// Why a mesh (or a built-in shape's parameters) cannot be a cavity.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MeshError {
-    Todo,
+    /// A vertex has a NaN or infinite coordinate.
+    NonFiniteVertex { vertex: u32 },
+    /// The mesh has no triangles.
+    NoFaces,
+    /// A triangle refers to a vertex that does not exist.
+    IndexOutOfRange {
+        face: u32,
+        index: u32,
+        vertex_count: u32,
+    },
+    /// A triangle has (near-)zero area relative to the mesh size.
+    DegenerateFace { face: u32 },
+    /// An edge is used by only one face: the mesh has a hole there.
+    OpenEdge { a: u32, b: u32 },
+    /// An edge is used by more than two faces.
+    NonManifoldEdge { a: u32, b: u32, faces: u32 },
+    /// Two faces traverse their shared edge `a → b` in the same direction: one is flipped.
+    InconsistentOrientation {
+        a: u32,
+        b: u32,
+        face: u32,
+        other_face: u32,
+    },
+    /// The mesh encloses negative (inside-out) or zero volume.
+    NotOutward { signed_volume: f64 },
+    /// No mouth faces were given.
+    NoMouth,
+    /// A mouth face index is not a face, or is listed twice.
+    BadMouthFace { face: u32 },
+    /// A mouth face's vertex lies off the mouth plane (or the face points the other way).
+    NonPlanarMouth { face: u32, vertex: u32 },
+    /// The mouth faces do not form one polygon with one boundary loop.
+    MouthNotOnePolygon {
+        boundary_edges: u32,
+        loop_edges: u32,
+    },
+    /// A vertex lies outside a face plane, so the cavity is not convex.
+    NotConvex {
+        face: u32,
+        vertex: u32,
+        distance: f64,
+    },
+    /// A built-in shape was given an unusable parameter.
+    BadShapeParameter { shape: &'static str, reason: String },
 }
 
 impl std::fmt::Display for MeshError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{self:?}")
+        match self {
+            MeshError::NonFiniteVertex { vertex } => {
+                write!(f, "vertex {vertex} has a non-finite coordinate")
+            }
+            MeshError::NoFaces => write!(f, "the mesh has no triangles"),
+            MeshError::IndexOutOfRange {
+                face,
+                index,
+                vertex_count,
+            } => write!(
+                f,
+                "face {face} refers to vertex {index}, but there are only {vertex_count} vertices"
+            ),
+            MeshError::DegenerateFace { face } => {
+                write!(f, "face {face} has (near-)zero area")
+            }
+            MeshError::OpenEdge { a, b } => write!(
+                f,
+                "the mesh is not closed: edge between vertices {a} and {b} belongs to one face only"
+            ),
+            MeshError::NonManifoldEdge { a, b, faces } => write!(
+                f,
+                "edge between vertices {a} and {b} is shared by {faces} faces (must be exactly 2)"
+            ),
+            MeshError::InconsistentOrientation {
+                a,
+                b,
+                face,
+                other_face,
+            } => write!(
+                f,
+                "faces {face} and {other_face} both run edge {a} -> {b} in the same direction: \
+                 one of them is flipped"
+            ),
+            MeshError::NotOutward { signed_volume } => write!(
+                f,
+                "the mesh's signed volume is {signed_volume:e} m^3: normals must point outward \
+                 and enclose a positive volume"
+            ),
+            MeshError::NoMouth => write!(f, "no mouth faces were given"),
+            MeshError::BadMouthFace { face } => {
+                write!(
+                    f,
+                    "mouth face {face} is not a face of the mesh or is listed twice"
+                )
+            }
+            MeshError::NonPlanarMouth { face, vertex } => write!(
+                f,
+                "mouth face {face} is not in the mouth plane (vertex {vertex} is off it, \
+                 or the face is turned away)"
+            ),
+            MeshError::MouthNotOnePolygon {
+                boundary_edges,
+                loop_edges,
+            } => write!(
+                f,
+                "the mouth faces do not form one polygon: its boundary has {boundary_edges} \
+                 edges but the loop through the first has {loop_edges}"
+            ),
+            MeshError::NotConvex {
+                face,
+                vertex,
+                distance,
+            } => write!(
+                f,
+                "the cavity is not convex: vertex {vertex} is {distance:e} m outside the plane \
+                 of face {face}"
+            ),
+            MeshError::BadShapeParameter { shape, reason } => write!(f, "{shape}: {reason}"),
+        }
     }
 }
+
 impl std::error::Error for MeshError {}
-
-/// A closed, consistently oriented (outward normals) triangle mesh in the container's local
-/// frame (metres), with its mouth faces marked. Immutable once validated.
-#[derive(Clone, Debug)]
-pub struct Cavity {
-    _private: (),
-}
-
-#[allow(unused_variables)]
-impl Cavity {
-    /// Validates and builds. `mouth_faces` are indices into `triangles`.
-    pub fn new(
-        vertices: Vec<DVec3>,
-        triangles: Vec<[u32; 3]>,
-        mouth_faces: Vec<u32>,
-        require_convex: bool,
-    ) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-    pub fn vertices(&self) -> &[DVec3] {
-        todo!()
-    }
-    pub fn triangles(&self) -> &[[u32; 3]] {
-        todo!()
-    }
-    pub fn is_mouth_face(&self, face: u32) -> bool {
-        todo!()
-    }
-    pub fn face_planes(&self) -> &[Plane] {
-        todo!()
-    }
-    pub fn volume(&self) -> f64 {
-        todo!()
-    }
-    pub fn centroid(&self) -> DVec3 {
-        todo!()
-    }
-    pub fn bounding_sphere(&self) -> Sphere {
-        todo!()
-    }
-    pub fn mouth(&self) -> &Mouth {
-        todo!()
-    }
-    /// Min and max of `up · v` over the vertices. `up` is a unit vector in the local frame.
-    pub fn height_range(&self, up: DVec3) -> (f64, f64) {
-        todo!()
-    }
-    /// Exact volume of the cavity where `up · x <= h`.
-    pub fn volume_below(&self, up: DVec3, h: f64) -> f64 {
-        todo!()
-    }
-    /// Exact area of the cross-section `up · x = h` (the derivative of `volume_below`).
-    pub fn section_area(&self, up: DVec3, h: f64) -> f64 {
-        todo!()
-    }
-    /// Exact inverse of `volume_below`; `v` is clamped to `[0, volume]`.
-    pub fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
-        todo!()
-    }
-    /// Outflow point F (eq. 2.2): the lowest mouth vertex along `up`, ties to the lowest index.
-    pub fn outflow_point(&self, up: DVec3) -> DVec3 {
-        todo!()
-    }
-    /// Maximum volume V_m at this orientation: the volume below F.
-    pub fn max_volume(&self, up: DVec3) -> f64 {
-        todo!()
-    }
-    /// Whether `p` is inside the (convex) cavity.
-    pub fn contains(&self, p: DVec3) -> bool {
-        todo!()
-    }
-    /// First entry of the segment `a → b` into the convex cavity, if `a` is outside.
-    pub fn segment_entry(&self, a: DVec3, b: DVec3) -> Option<SegmentEntry> {
-        todo!()
-    }
-    /// The cross-section polygon `up · x = h` of the convex cavity, in order, into `out`
-    /// (cleared first; no allocation once `out` has capacity).
-    pub fn section_polygon(&self, up: DVec3, h: f64, out: &mut Vec<DVec3>) {
-        todo!()
-    }
-}
-
-/// Built-in shapes. Local frame: origin at the centre of the base, +y along the axis, the mouth
-/// at the top. All return validated cavities.
-#[allow(unused_variables)]
-pub mod shapes {
-    use super::{Cavity, MeshError};
-    use glam::DVec3;
-    pub fn cylinder(radius: f64, height: f64, segments: u32) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-    pub fn frustum(bottom_radius: f64, top_radius: f64, height: f64, segments: u32) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-    /// An open-topped box, `size` = full extents (x, y, z); the base is centred on the origin.
-    pub fn cuboid(size: DVec3) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-    /// A spherical cap of sphere radius `radius` and depth `depth` (<= 2·radius), opening up.
-    pub fn bowl(radius: f64, depth: f64, segments: u32, rings: u32) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-    /// A solid of revolution from `(radius, height)` points bottom to top; the last point is
-    /// the rim of the mouth. Must be convex for now.
-    pub fn lathe(profile: &[(f64, f64)], segments: u32) -> Result<Cavity, MeshError> {
-        todo!()
-    }
-}
-
-/// How a container answers level and volume queries: the exact kernel or a table.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LevelMethod {
-    Exact,
-    Table { directions: u32, levels: u32 },
-}
-
-/// The chosen method for one container, with its measured worst level error.
-#[derive(Clone, Debug)]
-pub struct LevelModel {
-    _private: (),
-}
-
-#[allow(unused_variables)]
-impl LevelModel {
-    pub fn exact() -> LevelModel {
-        todo!()
-    }
-    /// The cheapest method whose measured worst level error is within `budget_m` metres.
-    pub fn choose(cavity: &Cavity, budget_m: f64) -> LevelModel {
-        todo!()
-    }
-    pub fn method(&self) -> LevelMethod {
-        todo!()
-    }
-    pub fn measured_error_m(&self) -> f64 {
-        todo!()
-    }
-    pub fn volume_below(&self, cavity: &Cavity, up: DVec3, h: f64) -> f64 {
-        todo!()
-    }
-    pub fn level_for_volume(&self, cavity: &Cavity, up: DVec3, v: f64) -> f64 {
-        todo!()
-    }
-}

@@ -1,0 +1,192 @@
+//! Clipping: the cavity by the half-space `up · x <= h` (volume 2.4, section area, section
+//! polygon) and a segment by the face planes (capture through the mouth, 2.2.1).
+//!
+//! Volume is the divergence theorem over the clipped closed surface: each face clipped to the
+//! half-space contributes the signed tetrahedra of its fan to an apex `q` on the cutting plane.
+//! The cap that closes the clipped surface lies in that plane, so its tetrahedra are flat and it
+//! contributes exactly zero: no cap polygon has to be built, and horizontal faces, vertices on
+//! the plane and non-convex cavities need no special case.
+
+use glam::DVec3;
+
+use super::{Cavity, SegmentEntry};
+
+impl Cavity {
+    /// Exact volume of the cavity where `up · x <= h` (eq. 2.4). Non-finite input gives 0 (or
+    /// the full volume for `h = +∞`).
+    pub fn volume_below(&self, up: DVec3, h: f64) -> f64 {
+        let (lo, hi) = self.height_range(up);
+        if !up.is_finite() || h.is_nan() || h <= lo {
+            0.0
+        } else if h >= hi {
+            self.volume
+        } else {
+            self.clip_measure(up, h).0
+        }
+    }
+
+    /// Exact area of the cross-section `up · x = h` (the derivative of `volume_below`; at a
+    /// horizontal face, the derivative from above).
+    pub fn section_area(&self, up: DVec3, h: f64) -> f64 {
+        if !up.is_finite() || !h.is_finite() || up.length_squared() == 0.0 {
+            return 0.0;
+        }
+        self.clip_measure(up, h).1
+    }
+
+    /// Volume below and section area at `up · x = h`, in one pass over the faces.
+    pub(super) fn clip_measure(&self, up: DVec3, h: f64) -> (f64, f64) {
+        // Apex on the plane near the middle of the cavity keeps the tetrahedra small.
+        let q = self.centroid + (h - up.dot(self.centroid)) / up.length_squared() * up;
+        let mut volume = 0.0;
+        let mut twice_area = 0.0;
+        for tri in &self.triangles {
+            let d = tri.map(|i| up.dot(self.vertices[i as usize]) - h);
+            let p = tri.map(|i| self.vertices[i as usize] - q);
+            let inside = d.map(|x| x <= 0.0);
+            if inside == [true; 3] {
+                volume += p[0].dot(p[1].cross(p[2]));
+                continue;
+            }
+            if inside == [false; 3] {
+                continue;
+            }
+            let mut poly = [DVec3::ZERO; 4];
+            let mut n = 0;
+            let (mut exit, mut entry) = (DVec3::ZERO, DVec3::ZERO);
+            for k in 0..3 {
+                let j = (k + 1) % 3;
+                if inside[k] {
+                    poly[n] = p[k];
+                    n += 1;
+                }
+                if inside[k] != inside[j] {
+                    let x = crossing((tri[k], p[k], d[k]), (tri[j], p[j], d[j]));
+                    poly[n] = x;
+                    n += 1;
+                    if inside[k] {
+                        exit = x;
+                    } else {
+                        entry = x;
+                    }
+                }
+            }
+            for k in 1..n - 1 {
+                volume += poly[0].dot(poly[k].cross(poly[k + 1]));
+            }
+            // The cap's boundary runs each cut edge backwards (entry → exit); its area vector
+            // points along `up`.
+            twice_area += up.dot(entry.cross(exit));
+        }
+        (volume / 6.0, 0.5 * twice_area)
+    }
+
+    /// The cross-section polygon `up · x = h` of the convex cavity, in order (counter-clockwise
+    /// seen from along `up`), into `out` (cleared first; no allocation once `out` has capacity
+    /// for one point per face). Empty unless `h` is strictly inside the height range.
+    pub fn section_polygon(&self, up: DVec3, h: f64, out: &mut Vec<DVec3>) {
+        out.clear();
+        let (lo, hi) = self.height_range(up);
+        if !(h > lo && h < hi) {
+            return;
+        }
+        // Each cut edge is the exit edge of exactly one of its two faces: collect exits.
+        for tri in &self.triangles {
+            let p = tri.map(|i| self.vertices[i as usize]);
+            let d = p.map(|x| up.dot(x) - h);
+            for k in 0..3 {
+                let j = (k + 1) % 3;
+                if d[k] <= 0.0 && d[j] > 0.0 {
+                    out.push(crossing((tri[k], p[k], d[k]), (tri[j], p[j], d[j])));
+                }
+            }
+        }
+        let Some(&first) = out.first() else { return };
+        let center = out.iter().copied().sum::<DVec3>() / out.len() as f64;
+        let e1 = up.any_orthonormal_vector();
+        let e2 = up.cross(e1);
+        let angle = |p: &DVec3| {
+            let r = *p - center;
+            r.dot(e2).atan2(r.dot(e1))
+        };
+        out.sort_unstable_by(|a, b| angle(a).total_cmp(&angle(b)));
+        // Vertices lying on the plane are the exit point of several faces: keep one copy.
+        let tolerance = 1e-12 * self.scale;
+        out.dedup_by(|b, a| a.distance(*b) <= tolerance);
+        if out.len() > 1 && out[out.len() - 1].distance(out[0]) <= tolerance {
+            out.pop();
+        }
+        if out.is_empty() {
+            out.push(first);
+        }
+    }
+
+    /// Whether `p` is inside the (convex) cavity, boundary included.
+    pub fn contains(&self, p: DVec3) -> bool {
+        self.facets
+            .iter()
+            .all(|f| f.plane.normal.dot(p) <= f.plane.offset)
+    }
+
+    /// First entry of the segment `a → b` into the convex cavity, if `a` is outside
+    /// (Cyrus-Beck against the face planes; coplanar faces are one plane).
+    pub fn segment_entry(&self, a: DVec3, b: DVec3) -> Option<SegmentEntry> {
+        if !(a.is_finite() && b.is_finite()) {
+            return None;
+        }
+        let dir = b - a;
+        let (mut t_in, mut t_out) = (0.0_f64, 1.0_f64);
+        let mut entering = None;
+        for (k, facet) in self.facets.iter().enumerate() {
+            let dist = facet.plane.normal.dot(a) - facet.plane.offset;
+            let rate = facet.plane.normal.dot(dir);
+            if dist > 0.0 {
+                if rate >= 0.0 {
+                    return None; // outside this plane and not approaching it
+                }
+                let t = -dist / rate;
+                if entering.is_none() || t > t_in {
+                    t_in = t;
+                    entering = Some(k);
+                }
+            } else if rate > 0.0 {
+                t_out = t_out.min(-dist / rate);
+            }
+            if t_in > t_out {
+                return None;
+            }
+        }
+        let facet = &self.facets[entering?];
+        let point = a + t_in * dir;
+        Some(SegmentEntry {
+            t: t_in,
+            face: self.face_containing(facet.faces.clone(), point),
+            through_mouth: facet.through_mouth,
+        })
+    }
+
+    /// The face of a coplanar group that best contains `point` (largest least barycentric).
+    fn face_containing(&self, faces: std::ops::Range<usize>, point: DVec3) -> u32 {
+        let mut best = (f64::NEG_INFINITY, self.facet_faces[faces.start]);
+        for &face in &self.facet_faces[faces] {
+            let [a, b, c] = self.triangles[face as usize].map(|i| self.vertices[i as usize]);
+            let n = (b - a).cross(c - a);
+            let inv = 1.0 / n.length_squared();
+            let wa = (c - b).cross(point - b).dot(n) * inv;
+            let wb = (a - c).cross(point - c).dot(n) * inv;
+            let least = wa.min(wb).min(1.0 - wa - wb);
+            if least > best.0 {
+                best = (least, face);
+            }
+        }
+        best.1
+    }
+}
+
+/// Where the edge between two vertices (`(index, position, signed distance)`, of opposite sides)
+/// crosses the plane. Computed from the lower-indexed end so that the two faces sharing the edge
+/// get the bit-identical point.
+fn crossing(a: (u32, DVec3, f64), b: (u32, DVec3, f64)) -> DVec3 {
+    let (a, b) = if a.0 < b.0 { (a, b) } else { (b, a) };
+    a.1 + (b.1 - a.1) * (a.2 / (a.2 - b.2))
+}

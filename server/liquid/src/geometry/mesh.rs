@@ -1,0 +1,424 @@
+//! The cavity mesh: validation (closed, outward, planar single-polygon mouth, optionally convex)
+//! and the quantities precomputed once from it (face planes, volume, centroid, enclosing sphere,
+//! mouth loop, coplanar face groups for segment tests).
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+
+use super::{MeshError, Mouth, Plane, Sphere};
+
+/// Area below which a face counts as degenerate, relative to the squared mesh size: far below any
+/// face a real tessellation produces, far above rounding noise.
+const DEGENERATE_AREA: f64 = 1e-12;
+/// Distance (relative to the mesh size) a vertex may stand off the mouth plane or outside a face
+/// plane and still count as on it: absorbs the rounding of vertices computed with sin/cos.
+const PLANE_TOLERANCE: f64 = 1e-9;
+
+/// Faces sharing one plane (a flat wall split into triangles, the mouth fan), tested as one
+/// plane by the segment clipper so that coplanar triangles never compete on rounding.
+#[derive(Clone, Debug)]
+pub(super) struct Facet {
+    pub plane: Plane,
+    pub through_mouth: bool,
+    /// Range into `Cavity::facet_faces`.
+    pub faces: std::ops::Range<usize>,
+}
+
+/// A closed, consistently oriented (outward normals) triangle mesh in the container's local
+/// frame (metres), with its mouth faces marked. Immutable once validated.
+#[derive(Clone, Debug)]
+pub struct Cavity {
+    pub(super) vertices: Vec<DVec3>,
+    pub(super) triangles: Vec<[u32; 3]>,
+    pub(super) is_mouth: Vec<bool>,
+    pub(super) planes: Vec<Plane>,
+    pub(super) facets: Vec<Facet>,
+    pub(super) facet_faces: Vec<u32>,
+    pub(super) volume: f64,
+    pub(super) centroid: DVec3,
+    pub(super) sphere: Sphere,
+    pub(super) mouth: Mouth,
+    /// Length scale for tolerances: the enclosing sphere's radius.
+    pub(super) scale: f64,
+}
+
+impl Cavity {
+    /// Validates and builds. `mouth_faces` are indices into `triangles`.
+    pub fn new(
+        vertices: Vec<DVec3>,
+        triangles: Vec<[u32; 3]>,
+        mouth_faces: Vec<u32>,
+        require_convex: bool,
+    ) -> Result<Cavity, MeshError> {
+        if let Some(v) = vertices.iter().position(|v| !v.is_finite()) {
+            return Err(MeshError::NonFiniteVertex { vertex: v as u32 });
+        }
+        if triangles.is_empty() {
+            return Err(MeshError::NoFaces);
+        }
+        let vertex_count = vertices.len() as u32;
+        for (face, tri) in triangles.iter().enumerate() {
+            if let Some(&index) = tri.iter().find(|&&i| i >= vertex_count) {
+                return Err(MeshError::IndexOutOfRange {
+                    face: face as u32,
+                    index,
+                    vertex_count,
+                });
+            }
+        }
+        let (lo, hi) = bounds(&vertices);
+        let size = (hi - lo).length();
+        let planes = face_planes(&vertices, &triangles, size)?;
+        check_closed_and_oriented(&triangles)?;
+
+        // Divergence theorem with tetrahedra to a reference point inside the bounds (keeps the
+        // terms small, so the sum does not cancel catastrophically far from the origin).
+        let reference = (lo + hi) * 0.5;
+        let mut volume = 0.0;
+        let mut moment = DVec3::ZERO;
+        for tri in &triangles {
+            let [a, b, c] = tri.map(|i| vertices[i as usize] - reference);
+            let v = a.dot(b.cross(c)) / 6.0;
+            volume += v;
+            moment += v * (a + b + c) / 4.0;
+        }
+        if !(volume > DEGENERATE_AREA * size.powi(3)) {
+            return Err(MeshError::NotOutward {
+                signed_volume: volume,
+            });
+        }
+        let centroid = reference + moment / volume;
+
+        let mut is_mouth = vec![false; triangles.len()];
+        let mouth = mouth_polygon(&vertices, &triangles, &mouth_faces, &mut is_mouth, size)?;
+
+        if require_convex {
+            check_convex(&vertices, &planes, size)?;
+        }
+        let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
+        let (facets, facet_faces) = group_facets(&planes, &is_mouth, size);
+        Ok(Cavity {
+            vertices,
+            triangles,
+            is_mouth,
+            planes,
+            facets,
+            facet_faces,
+            volume,
+            centroid,
+            scale: sphere.radius,
+            sphere,
+            mouth,
+        })
+    }
+
+    pub fn vertices(&self) -> &[DVec3] {
+        &self.vertices
+    }
+
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    pub fn is_mouth_face(&self, face: u32) -> bool {
+        self.is_mouth.get(face as usize).copied().unwrap_or(false)
+    }
+
+    pub fn face_planes(&self) -> &[Plane] {
+        &self.planes
+    }
+
+    pub fn volume(&self) -> f64 {
+        self.volume
+    }
+
+    pub fn centroid(&self) -> DVec3 {
+        self.centroid
+    }
+
+    pub fn bounding_sphere(&self) -> Sphere {
+        self.sphere
+    }
+
+    pub fn mouth(&self) -> &Mouth {
+        &self.mouth
+    }
+
+    /// Min and max of `up · v` over the vertices. `up` is a unit vector in the local frame.
+    /// A non-finite `up` gives `(0, 0)`.
+    pub fn height_range(&self, up: DVec3) -> (f64, f64) {
+        if !up.is_finite() {
+            return (0.0, 0.0);
+        }
+        self.vertices
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                let h = up.dot(*v);
+                (lo.min(h), hi.max(h))
+            })
+    }
+}
+
+fn bounds(vertices: &[DVec3]) -> (DVec3, DVec3) {
+    vertices
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        })
+}
+
+fn face_planes(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    size: f64,
+) -> Result<Vec<Plane>, MeshError> {
+    triangles
+        .iter()
+        .enumerate()
+        .map(|(face, tri)| {
+            let [a, b, c] = tri.map(|i| vertices[i as usize]);
+            let cross = (b - a).cross(c - a);
+            let area = 0.5 * cross.length();
+            if !(area > DEGENERATE_AREA * size * size) {
+                return Err(MeshError::DegenerateFace { face: face as u32 });
+            }
+            let normal = cross / (2.0 * area);
+            Ok(Plane {
+                normal,
+                offset: normal.dot((a + b + c) / 3.0),
+            })
+        })
+        .collect()
+}
+
+/// Every undirected edge must be used by exactly two faces, once in each direction.
+fn check_closed_and_oriented(triangles: &[[u32; 3]]) -> Result<(), MeshError> {
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3);
+    let mut undirected: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3 / 2);
+    for (face, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            if let Some(&other_face) = directed.get(&(a, b)) {
+                return Err(MeshError::InconsistentOrientation {
+                    a,
+                    b,
+                    face: face as u32,
+                    other_face,
+                });
+            }
+            directed.insert((a, b), face as u32);
+            *undirected.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    // Report the smallest offending edge so the message is deterministic.
+    let mut bad: Vec<((u32, u32), u32)> = undirected.into_iter().filter(|&(_, n)| n != 2).collect();
+    bad.sort_unstable();
+    match bad.first() {
+        None => Ok(()),
+        Some(&((a, b), 1)) => Err(MeshError::OpenEdge { a, b }),
+        Some(&((a, b), faces)) => Err(MeshError::NonManifoldEdge { a, b, faces }),
+    }
+}
+
+fn mouth_polygon(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    mouth_faces: &[u32],
+    is_mouth: &mut [bool],
+    size: f64,
+) -> Result<Mouth, MeshError> {
+    if mouth_faces.is_empty() {
+        return Err(MeshError::NoMouth);
+    }
+    for &face in mouth_faces {
+        match is_mouth.get_mut(face as usize) {
+            Some(flag) if !*flag => *flag = true,
+            _ => return Err(MeshError::BadMouthFace { face }),
+        }
+    }
+    let mut area_vector = DVec3::ZERO;
+    let mut weighted = DVec3::ZERO;
+    for &face in mouth_faces {
+        let [a, b, c] = triangles[face as usize].map(|i| vertices[i as usize]);
+        let cross = 0.5 * (b - a).cross(c - a);
+        area_vector += cross;
+        weighted += cross.length() * (a + b + c) / 3.0;
+    }
+    let area = area_vector.length();
+    if !(area > DEGENERATE_AREA * size * size) {
+        // Mouth faces facing opposite ways cancel out: there is no single mouth plane.
+        let face = mouth_faces[0];
+        return Err(MeshError::NonPlanarMouth {
+            face,
+            vertex: triangles[face as usize][0],
+        });
+    }
+    let normal = area_vector / area;
+    let centroid = weighted
+        / mouth_faces
+            .iter()
+            .map(|&f| face_area(vertices, triangles[f as usize]))
+            .sum::<f64>();
+    let offset = normal.dot(centroid);
+    for &face in mouth_faces {
+        let tri = triangles[face as usize];
+        let [a, b, c] = tri.map(|i| vertices[i as usize]);
+        if (b - a).cross(c - a).dot(normal) <= 0.0 {
+            return Err(MeshError::NonPlanarMouth {
+                face,
+                vertex: tri[0],
+            });
+        }
+        if let Some(&vertex) = tri
+            .iter()
+            .find(|&&i| (normal.dot(vertices[i as usize]) - offset).abs() > PLANE_TOLERANCE * size)
+        {
+            return Err(MeshError::NonPlanarMouth { face, vertex });
+        }
+    }
+
+    // Boundary edges: mouth-face edges whose reverse is not a mouth-face edge. They keep the mouth
+    // faces' orientation, which is counter-clockwise seen from outside.
+    let mut next: HashMap<u32, u32> = HashMap::new();
+    let mut interior: HashMap<(u32, u32), ()> = HashMap::new();
+    for &face in mouth_faces {
+        let tri = triangles[face as usize];
+        for k in 0..3 {
+            interior.insert((tri[k], tri[(k + 1) % 3]), ());
+        }
+    }
+    let mut boundary_edges = 0u32;
+    let mut start = u32::MAX;
+    for &(a, b) in interior.keys() {
+        if !interior.contains_key(&(b, a)) {
+            boundary_edges += 1;
+            start = start.min(a);
+            if next.insert(a, b).is_some() {
+                // Two boundary edges leave one vertex: the mouth touches itself there.
+                return Err(MeshError::MouthNotOnePolygon {
+                    boundary_edges,
+                    loop_edges: 0,
+                });
+            }
+        }
+    }
+    let mut boundary_indices = Vec::with_capacity(boundary_edges as usize);
+    let mut at = start;
+    while let Some(&b) = next.get(&at) {
+        boundary_indices.push(at);
+        at = b;
+        if at == start || boundary_indices.len() > boundary_edges as usize {
+            break;
+        }
+    }
+    if at != start || boundary_indices.len() != boundary_edges as usize || boundary_edges < 3 {
+        return Err(MeshError::MouthNotOnePolygon {
+            boundary_edges,
+            loop_edges: boundary_indices.len() as u32,
+        });
+    }
+    let boundary = boundary_indices
+        .iter()
+        .map(|&i| vertices[i as usize])
+        .collect();
+    Ok(Mouth {
+        boundary,
+        boundary_indices,
+        normal,
+        centroid,
+        area,
+    })
+}
+
+fn face_area(vertices: &[DVec3], tri: [u32; 3]) -> f64 {
+    let [a, b, c] = tri.map(|i| vertices[i as usize]);
+    0.5 * (b - a).cross(c - a).length()
+}
+
+fn check_convex(vertices: &[DVec3], planes: &[Plane], size: f64) -> Result<(), MeshError> {
+    for (face, plane) in planes.iter().enumerate() {
+        for (vertex, v) in vertices.iter().enumerate() {
+            let distance = plane.normal.dot(*v) - plane.offset;
+            if distance > PLANE_TOLERANCE * size {
+                return Err(MeshError::NotConvex {
+                    face: face as u32,
+                    vertex: vertex as u32,
+                    distance,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The smaller of two enclosing spheres: centred on the bounding box, and Ritter's.
+fn bounding_sphere(vertices: &[DVec3], box_center: DVec3) -> Sphere {
+    let radius_about = |c: DVec3| vertices.iter().map(|v| v.distance(c)).fold(0.0, f64::max);
+    let boxed = Sphere {
+        center: box_center,
+        radius: radius_about(box_center),
+    };
+
+    let farthest = |from: DVec3| {
+        vertices.iter().copied().fold(from, |best, v| {
+            if v.distance(from) > best.distance(from) {
+                v
+            } else {
+                best
+            }
+        })
+    };
+    let a = farthest(vertices[0]);
+    let b = farthest(a);
+    let mut center = (a + b) * 0.5;
+    let mut radius = a.distance(b) * 0.5;
+    for v in vertices {
+        let d = v.distance(center);
+        if d > radius {
+            let grown = (radius + d) * 0.5;
+            center += (*v - center) * ((grown - radius) / d);
+            radius = grown;
+        }
+    }
+    // Ritter's pass leaves the sphere enclosing every vertex up to rounding; make it exact.
+    let ritter = Sphere {
+        center,
+        radius: radius_about(center),
+    };
+    if ritter.radius < boxed.radius {
+        ritter
+    } else {
+        boxed
+    }
+}
+
+/// Groups faces whose planes coincide (same outward normal and offset within tolerance).
+fn group_facets(planes: &[Plane], is_mouth: &[bool], size: f64) -> (Vec<Facet>, Vec<u32>) {
+    let mut groups: Vec<(Plane, bool, Vec<u32>)> = Vec::new();
+    for (face, plane) in planes.iter().enumerate() {
+        let same = groups.iter_mut().find(|(p, mouth, _)| {
+            *mouth == is_mouth[face]
+                && p.normal.dot(plane.normal) > 1.0 - 1e-12
+                && (p.offset - plane.offset).abs() <= PLANE_TOLERANCE * size
+        });
+        match same {
+            Some((_, _, faces)) => faces.push(face as u32),
+            None => groups.push((*plane, is_mouth[face], vec![face as u32])),
+        }
+    }
+    let mut facet_faces = Vec::with_capacity(planes.len());
+    let facets = groups
+        .into_iter()
+        .map(|(plane, through_mouth, faces)| {
+            let start = facet_faces.len();
+            facet_faces.extend(faces);
+            Facet {
+                plane,
+                through_mouth,
+                faces: start..facet_faces.len(),
+            }
+        })
+        .collect();
+    (facets, facet_faces)
+}

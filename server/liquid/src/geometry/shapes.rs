@@ -1,0 +1,200 @@
+//! Built-in shapes. Local frame: origin at the centre of the base, +y along the axis, the mouth
+//! at the top (a fan of mouth faces around a centre vertex, listed last). All return validated
+//! (convex) cavities.
+
+use std::f64::consts::TAU;
+
+use glam::DVec3;
+
+use super::{Cavity, MeshError};
+
+pub fn cylinder(radius: f64, height: f64, segments: u32) -> Result<Cavity, MeshError> {
+    positive("cylinder", &[("radius", radius), ("height", height)])?;
+    lathe_named("cylinder", &[(radius, 0.0), (radius, height)], segments)
+}
+
+pub fn frustum(
+    bottom_radius: f64,
+    top_radius: f64,
+    height: f64,
+    segments: u32,
+) -> Result<Cavity, MeshError> {
+    positive("frustum", &[("top radius", top_radius), ("height", height)])?;
+    if !(bottom_radius >= 0.0) {
+        return Err(bad(
+            "frustum",
+            format!("bottom radius must be >= 0 (got {bottom_radius})"),
+        ));
+    }
+    lathe_named(
+        "frustum",
+        &[(bottom_radius, 0.0), (top_radius, height)],
+        segments,
+    )
+}
+
+/// An open-topped box, `size` = full extents (x, y, z); the base is centred on the origin.
+pub fn cuboid(size: DVec3) -> Result<Cavity, MeshError> {
+    positive(
+        "cuboid",
+        &[("size.x", size.x), ("size.y", size.y), ("size.z", size.z)],
+    )?;
+    let (x, y, z) = (0.5 * size.x, size.y, 0.5 * size.z);
+    let vertices = vec![
+        DVec3::new(-x, 0.0, -z),
+        DVec3::new(x, 0.0, -z),
+        DVec3::new(x, 0.0, z),
+        DVec3::new(-x, 0.0, z),
+        DVec3::new(-x, y, -z),
+        DVec3::new(x, y, -z),
+        DVec3::new(x, y, z),
+        DVec3::new(-x, y, z),
+    ];
+    let triangles = vec![
+        [0, 1, 2],
+        [0, 2, 3], // bottom (-y)
+        [0, 4, 5],
+        [0, 5, 1], // back (-z)
+        [1, 5, 6],
+        [1, 6, 2], // right (+x)
+        [2, 6, 7],
+        [2, 7, 3], // front (+z)
+        [3, 7, 4],
+        [3, 4, 0], // left (-x)
+        [4, 7, 6],
+        [4, 6, 5], // top (+y): the mouth
+    ];
+    Cavity::new(vertices, triangles, vec![10, 11], true)
+}
+
+/// A spherical cap of sphere radius `radius` and depth `depth` (0 < depth < 2·radius), opening
+/// up, its lowest point at the origin. `rings` bands from the bottom point to the rim.
+pub fn bowl(radius: f64, depth: f64, segments: u32, rings: u32) -> Result<Cavity, MeshError> {
+    positive("bowl", &[("radius", radius), ("depth", depth)])?;
+    if !(depth < 2.0 * radius) {
+        return Err(bad(
+            "bowl",
+            format!("depth must be < 2·radius (got {depth} for radius {radius})"),
+        ));
+    }
+    if rings < 1 {
+        return Err(bad("bowl", "rings must be >= 1".to_string()));
+    }
+    // Polar angle from the bottom point to the rim: cos α = (R - depth) / R.
+    let rim = ((radius - depth) / radius).acos();
+    let profile: Vec<(f64, f64)> = (0..=rings)
+        .map(|k| {
+            let alpha = rim * f64::from(k) / f64::from(rings);
+            (radius * alpha.sin(), radius * (1.0 - alpha.cos()))
+        })
+        .collect();
+    lathe_named("bowl", &profile, segments)
+}
+
+/// A solid of revolution from `(radius, height)` points bottom to top; the last point is
+/// the rim of the mouth. A first radius of 0 closes the bottom in a point, otherwise the
+/// bottom is a flat disk. Must be convex for now.
+pub fn lathe(profile: &[(f64, f64)], segments: u32) -> Result<Cavity, MeshError> {
+    lathe_named("lathe", profile, segments)
+}
+
+fn lathe_named(
+    shape: &'static str,
+    profile: &[(f64, f64)],
+    segments: u32,
+) -> Result<Cavity, MeshError> {
+    if segments < 3 {
+        return Err(bad(
+            shape,
+            format!("segments must be >= 3 (got {segments})"),
+        ));
+    }
+    if profile.len() < 2 {
+        return Err(bad(
+            shape,
+            format!(
+                "the profile needs at least 2 points (got {})",
+                profile.len()
+            ),
+        ));
+    }
+    for (k, &(r, y)) in profile.iter().enumerate() {
+        if !(r.is_finite() && y.is_finite()) {
+            return Err(bad(
+                shape,
+                format!("profile point {k} is not finite ({r}, {y})"),
+            ));
+        }
+        if !(r > 0.0 || (k == 0 && r == 0.0)) {
+            return Err(bad(
+                shape,
+                format!("profile point {k} radius must be > 0 (got {r}; only the first may be 0)"),
+            ));
+        }
+        if k > 0 && !(y > profile[k - 1].1) {
+            return Err(bad(
+                shape,
+                format!("profile heights must increase (point {k} at {y})"),
+            ));
+        }
+    }
+    let n = segments;
+    let pointed = profile[0].0 == 0.0;
+    let mut vertices = Vec::new();
+    // Ring k starts at ring_start[k]; a pointed bottom is one vertex.
+    let mut ring_start = Vec::with_capacity(profile.len());
+    for (k, &(r, y)) in profile.iter().enumerate() {
+        ring_start.push(vertices.len() as u32);
+        if k == 0 && pointed {
+            vertices.push(DVec3::new(0.0, y, 0.0));
+            continue;
+        }
+        for i in 0..n {
+            let angle = TAU * f64::from(i) / f64::from(n);
+            vertices.push(DVec3::new(r * angle.cos(), y, r * angle.sin()));
+        }
+    }
+    let at = |k: usize, i: u32| {
+        if k == 0 && pointed {
+            ring_start[0]
+        } else {
+            ring_start[k] + i % n
+        }
+    };
+    let mut triangles = Vec::new();
+    for k in 0..profile.len() - 1 {
+        for i in 0..n {
+            let (p0, p1, q0, q1) = (at(k, i), at(k, i + 1), at(k + 1, i), at(k + 1, i + 1));
+            if p0 != p1 {
+                triangles.push([p0, q0, p1]);
+            }
+            triangles.push([p1, q0, q1]);
+        }
+    }
+    if !pointed {
+        let center = vertices.len() as u32;
+        vertices.push(DVec3::new(0.0, profile[0].1, 0.0));
+        triangles.extend((0..n).map(|i| [center, at(0, i), at(0, i + 1)]));
+    }
+    let top = profile.len() - 1;
+    let center = vertices.len() as u32;
+    vertices.push(DVec3::new(0.0, profile[top].1, 0.0));
+    let first_mouth = triangles.len() as u32;
+    triangles.extend((0..n).map(|i| [center, at(top, i + 1), at(top, i)]));
+    let mouth = (first_mouth..triangles.len() as u32).collect();
+    Cavity::new(vertices, triangles, mouth, true)
+}
+
+fn positive(shape: &'static str, values: &[(&str, f64)]) -> Result<(), MeshError> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(bad(
+            shape,
+            format!("{name} must be finite and > 0 (got {v})"),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn bad(shape: &'static str, reason: String) -> MeshError {
+    MeshError::BadShapeParameter { shape, reason }
+}
