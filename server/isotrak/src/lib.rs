@@ -8,4 +8,6 @@
 //!   motion and fault injection (the `isotrak-emu` binary is a thin CLI over it).
 
 pub mod codec;
+pub mod driver;
+pub mod emulator;
 pub mod pose;
