@@ -2,8 +2,8 @@
 //! the decoder's recovery from garbage, odd lengths and truncation.
 
 use isotrak::codec::{
-    BinaryScale, DataRecord, Decoder, DecoderConfig, Format, Item, OrientationSource,
-    OutputList, Record, STATUS_LEN, Sample, Units, encode_record,
+    BinaryScale, DataRecord, Decoder, DecoderConfig, Format, Item, OrientationSource, OutputList,
+    Record, STATUS_LEN, Sample, Units, encode_record,
 };
 use isotrak::pose;
 use proptest::prelude::*;
@@ -35,12 +35,25 @@ fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
 }
 
 fn record(station: u8, position: [f64; 3], euler: [f64; 3], list: &OutputList) -> DataRecord {
-    DataRecord::from_pose(station, b' ', position, pose::quat_from_euler_deg(euler), list)
+    DataRecord::from_pose(
+        station,
+        b' ',
+        position,
+        pose::quat_from_euler_deg(euler),
+        list,
+    )
 }
 
 fn encode(rec: &DataRecord, cfg: &DecoderConfig) -> Vec<u8> {
     let mut out = Vec::new();
-    encode_record(rec, &cfg.list, cfg.format, cfg.units, &cfg.binary_scale, &mut out);
+    encode_record(
+        rec,
+        &cfg.list,
+        cfg.format,
+        cfg.units,
+        &cfg.binary_scale,
+        &mut out,
+    );
     out
 }
 
@@ -61,12 +74,18 @@ fn ascii_241_fixture_decodes() {
     let s = &s[0];
     assert_eq!((s.station, s.status), (1, b' '));
     assert!(close(&s.position, &[10.28, -13.95, 5.0], 1e-12));
-    assert!(close(&s.position_m, &[10.28 * 0.0254, -13.95 * 0.0254, 5.0 * 0.0254], 1e-12));
+    assert!(close(
+        &s.position_m,
+        &[10.28 * 0.0254, -13.95 * 0.0254, 5.0 * 0.0254],
+        1e-12
+    ));
     assert_eq!(s.orientation_from, OrientationSource::Euler);
     let q = pose::quat_from_euler_deg([90.0, -0.5, 180.0]);
     assert!(pose::angle_between_deg(s.orientation, q) < 1e-9);
     let (recs, _) = decode_all(&cfg, ASCII_241);
-    let Record::Data(d) = &recs[0] else { panic!("not data") };
+    let Record::Data(d) = &recs[0] else {
+        panic!("not data")
+    };
     assert_eq!(encode(d, &cfg), ASCII_241);
 }
 
@@ -88,10 +107,20 @@ fn binary_211_fixture_decodes() {
     let s = samples(&cfg, &BINARY_211);
     assert_eq!(s.len(), 1);
     let k = 65.48 / 32767.0;
-    assert!(close(&s[0].position, &[16384.0 * k, -16384.0 * k, k], 1e-12));
+    assert!(close(
+        &s[0].position,
+        &[16384.0 * k, -16384.0 * k, k],
+        1e-12
+    ));
     let (recs, _) = decode_all(&cfg, &BINARY_211);
-    let Record::Data(d) = &recs[0] else { panic!("not data") };
-    assert!(close(&d.quaternion.unwrap(), &[1.0, 0.0, -1.0 / 32767.0, 0.0], 1e-12));
+    let Record::Data(d) = &recs[0] else {
+        panic!("not data")
+    };
+    assert!(close(
+        &d.quaternion.unwrap(),
+        &[1.0, 0.0, -1.0 / 32767.0, 0.0],
+        1e-12
+    ));
     assert_eq!(encode(d, &cfg), BINARY_211);
 }
 
@@ -104,7 +133,11 @@ fn binary_euler_uses_the_angle_scale_setting() {
     };
     let rec = record(1, [100.0, -50.0, 3.0], [123.45, -45.0, 10.0], &cfg.list);
     let back = samples(&cfg, &encode(&rec, &cfg));
-    assert!(close(&back[0].position, &rec.position.unwrap(), 166.32 / 32767.0));
+    assert!(close(
+        &back[0].position,
+        &rec.position.unwrap(),
+        166.32 / 32767.0
+    ));
     let q = pose::quat_from_euler_deg([123.45, -45.0, 10.0]);
     assert!(pose::angle_between_deg(back[0].orientation, q) < 0.02);
 }
@@ -138,7 +171,10 @@ fn every_list_format_and_unit_round_trips() {
                 let back = samples(&cfg, &encode(&rec, &cfg));
                 assert_eq!(back.len(), 1, "{list} {format:?} {units:?}");
                 let want = rec.to_sample(units, format);
-                assert!(close(&back[0].position, &want.position, 0.01), "{list} {format:?}");
+                assert!(
+                    close(&back[0].position, &want.position, 0.01),
+                    "{list} {format:?}"
+                );
                 assert!(pose::angle_between_deg(back[0].orientation, want.orientation) < 0.1);
                 assert_eq!(back[0].orientation_from, want.orientation_from);
             }
@@ -150,7 +186,10 @@ fn stream(cfg: &DecoderConfig, n: usize) -> (Vec<Vec<u8>>, Vec<u8>) {
     let recs: Vec<Vec<u8>> = (0..n)
         .map(|i| {
             let f = i as f64;
-            encode(&record(1 + (i % 2) as u8, [f, -f, 2.0 * f], [f, 0.0, -f], &cfg.list), cfg)
+            encode(
+                &record(1 + (i % 2) as u8, [f, -f, 2.0 * f], [f, 0.0, -f], &cfg.list),
+                cfg,
+            )
         })
         .collect();
     let all = recs.concat();
@@ -196,7 +235,11 @@ fn garbage_at_every_position_loses_only_the_record_it_hits() {
                 let got = samples(&cfg, &bytes);
                 for (i, s) in clean.iter().enumerate() {
                     let hit = at > i * len && at < (i + 1) * len;
-                    assert!(hit || got.contains(s), "{:?} junk {junk:?} at {at}: lost {i}", cfg.format);
+                    assert!(
+                        hit || got.contains(s),
+                        "{:?} junk {junk:?} at {at}: lost {i}",
+                        cfg.format
+                    );
                 }
             }
         }
@@ -259,7 +302,10 @@ fn list_items_fill_the_matching_fields() {
     assert!(list.contains(Item::XCosines));
     let rec = record(1, [1.0, 2.0, 3.0], [10.0, 20.0, 30.0], &list);
     assert!(rec.euler.is_none() && rec.quaternion.is_none());
-    assert_eq!(rec.to_sample(Units::Inches, Format::Ascii).orientation_from, OrientationSource::Cosines);
+    assert_eq!(
+        rec.to_sample(Units::Inches, Format::Ascii).orientation_from,
+        OrientationSource::Cosines
+    );
 }
 
 proptest! {

@@ -53,7 +53,10 @@ fn wait_status(driver: &Driver, what: &str, pred: impl Fn(&DriverStatus) -> bool
         if pred(&s) {
             return s;
         }
-        assert!(Instant::now() < end, "timed out waiting for {what}; status {s:?}");
+        assert!(
+            Instant::now() < end,
+            "timed out waiting for {what}; status {s:?}"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
 }
@@ -94,7 +97,10 @@ fn starts_up_and_streams_ascii_quaternions_of_the_pour() {
     // Every sample is a pose the pour passes through: compare with the emulator's own log.
     let log = emu.sent_log();
     let last = got.last().unwrap();
-    assert!(log.iter().any(|r| close3(r.position_m, last.sample.position_m, 0.0003)));
+    assert!(
+        log.iter()
+            .any(|r| close3(r.position_m, last.sample.position_m, 0.0003))
+    );
     let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
     assert!((45.0..75.0).contains(&s.rate_hz), "rate {}", s.rate_hz);
     assert_eq!((s.errors(), s.reconnects), (0, 0), "{s:?}");
@@ -128,7 +134,11 @@ fn streams_binary_euler_in_centimetres_from_two_stations() {
         assert!(pose::angle_between_deg(s.sample.orientation, STATION2.orientation) < 0.1);
     }
     let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
-    assert!((45.0..75.0).contains(&s.rate_hz), "two stations share 60 Hz: {}", s.rate_hz);
+    assert!(
+        (45.0..75.0).contains(&s.rate_hz),
+        "two stations share 60 Hz: {}",
+        s.rate_hz
+    );
 }
 
 #[test]
@@ -160,7 +170,9 @@ fn starts_up_when_the_unit_already_streams_binary() {
 #[test]
 fn start_up_escalates_to_reinit_when_the_unit_is_mute() {
     // Mute for longer than two status attempts: only the ^Y attempt can succeed.
-    let (emu, link) = emulator(|c| c.scheduled = vec![(Duration::ZERO, Fault::Stall(Duration::from_millis(900)))]);
+    let (emu, link) = emulator(|c| {
+        c.scheduled = vec![(Duration::ZERO, Fault::Stall(Duration::from_millis(900)))]
+    });
     let (driver, rx) = Driver::start(config(&link)).unwrap();
     take(&rx, 5);
     let s = driver.status();
@@ -172,7 +184,9 @@ fn start_up_escalates_to_reinit_when_the_unit_is_mute() {
 fn reports_an_open_error_and_connects_when_the_device_appears() {
     let link = unique_link();
     let (driver, rx) = Driver::start(config(&link)).unwrap();
-    wait_status(&driver, "open error", |s| matches!(s.state, State::Error(ErrorReason::Open(_))));
+    wait_status(&driver, "open error", |s| {
+        matches!(s.state, State::Error(ErrorReason::Open(_)))
+    });
     let (_emu, _) = emulator(|c| c.link = Some(link.clone()));
     wait_status(&driver, "streaming", streaming);
     take(&rx, 5);
@@ -183,13 +197,18 @@ fn reports_an_open_error_and_connects_when_the_device_appears() {
 
 #[test]
 fn stop_is_prompt_in_every_state() {
-    let (_emu, link) = emulator(|c| c.scheduled = vec![(Duration::ZERO, Fault::Stall(Duration::from_secs(30)))]);
+    let (_emu, link) =
+        emulator(|c| c.scheduled = vec![(Duration::ZERO, Fault::Stall(Duration::from_secs(30)))]);
     let (driver, _rx) = Driver::start(config(&link)).unwrap();
     wait_status(&driver, "initialising", |s| s.state == State::Initialising);
     std::thread::sleep(Duration::from_millis(700));
     let t = Instant::now();
     driver.stop();
-    assert!(t.elapsed() < Duration::from_millis(500), "stop took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_millis(500),
+        "stop took {:?}",
+        t.elapsed()
+    );
 }
 
 #[test]
@@ -216,7 +235,10 @@ impl Loss {
 }
 
 /// Streams, injects `fault`, waits for `recovered`, streams 0.5 s more, and counts.
-fn measure(fault: Fault, recovered: impl Fn(&DriverStatus, &DriverStatus) -> bool) -> (Loss, DriverStatus) {
+fn measure(
+    fault: Fault,
+    recovered: impl Fn(&DriverStatus, &DriverStatus) -> bool,
+) -> (Loss, DriverStatus) {
     let (emu, link) = emulator(|_| {});
     let (driver, rx) = Driver::start(config(&link)).unwrap();
     wait_status(&driver, "streaming", streaming);
@@ -229,8 +251,16 @@ fn measure(fault: Fault, recovered: impl Fn(&DriverStatus, &DriverStatus) -> boo
     let t1 = Instant::now();
     std::thread::sleep(Duration::from_millis(100));
     drain(&rx, &mut got);
-    let sent: Vec<SentRecord> = emu.sent_log().into_iter().filter(|r| r.at >= t0 && r.at < t1).collect();
-    let window: Vec<Instant> = got.iter().map(|s| s.received).filter(|&r| r >= t0 && r < t1 + Duration::from_millis(5)).collect();
+    let sent: Vec<SentRecord> = emu
+        .sent_log()
+        .into_iter()
+        .filter(|r| r.at >= t0 && r.at < t1)
+        .collect();
+    let window: Vec<Instant> = got
+        .iter()
+        .map(|s| s.received)
+        .filter(|&r| r >= t0 && r < t1 + Duration::from_millis(5))
+        .collect();
     let gap = window
         .windows(2)
         .map(|w| w[1] - w[0])
@@ -258,7 +288,9 @@ fn measure(fault: Fault, recovered: impl Fn(&DriverStatus, &DriverStatus) -> boo
 
 #[test]
 fn garbage_costs_at_most_the_record_it_lands_in() {
-    let (loss, s) = measure(Fault::Garbage(400), |b, s| s.garbage_bytes >= b.garbage_bytes + 300);
+    let (loss, s) = measure(Fault::Garbage(400), |b, s| {
+        s.garbage_bytes >= b.garbage_bytes + 300
+    });
     assert_eq!(s.state, State::Streaming);
     assert!(loss.lost_intact() <= 1, "lost {}", loss.lost_intact());
     assert_eq!(s.reconnects, 0);
@@ -266,7 +298,9 @@ fn garbage_costs_at_most_the_record_it_lands_in() {
 
 #[test]
 fn a_truncated_record_costs_only_itself() {
-    let (loss, s) = measure(Fault::Truncate, |b, s| s.bad_records > b.bad_records || s.garbage_bytes > b.garbage_bytes);
+    let (loss, s) = measure(Fault::Truncate, |b, s| {
+        s.bad_records > b.bad_records || s.garbage_bytes > b.garbage_bytes
+    });
     assert_eq!(s.state, State::Streaming);
     assert!(loss.lost_intact() <= 1, "lost {}", loss.lost_intact());
     assert!(loss.received + 2 >= loss.nominal);
@@ -280,27 +314,43 @@ fn outage(fault: Fault, reason: fn(&ErrorReason) -> bool) {
     take(&rx, 10);
     let t0 = Instant::now();
     emu.inject(fault.clone());
-    let err = wait_status(&driver, "the error", |s| matches!(&s.state, State::Error(r) if reason(r)));
+    let err = wait_status(
+        &driver,
+        "the error",
+        |s| matches!(&s.state, State::Error(r) if reason(r)),
+    );
     assert!(err.since >= t0);
     let back = wait_status(&driver, "recovery", |s| streaming(s) && s.since > err.since);
     take(&rx, 10);
-    println!("outage {fault:?}: error {:?} after {:?}, streaming again after {:?}, reconnects {}", err.state, err.since - t0, back.since - t0, back.reconnects);
+    println!(
+        "outage {fault:?}: error {:?} after {:?}, streaming again after {:?}, reconnects {}",
+        err.state,
+        err.since - t0,
+        back.since - t0,
+        back.reconnects
+    );
     assert!(back.reconnects >= 1);
 }
 
 #[test]
 fn wrong_baud_is_reported_silent_and_recovered() {
-    outage(Fault::Baud(Duration::from_millis(1500)), |r| *r == ErrorReason::Silent);
+    outage(Fault::Baud(Duration::from_millis(1500)), |r| {
+        *r == ErrorReason::Silent
+    });
 }
 
 #[test]
 fn a_stall_is_reported_silent_and_recovered() {
-    outage(Fault::Stall(Duration::from_millis(1500)), |r| *r == ErrorReason::Silent);
+    outage(Fault::Stall(Duration::from_millis(1500)), |r| {
+        *r == ErrorReason::Silent
+    });
 }
 
 #[test]
 fn a_vanished_port_is_reported_and_reopened_at_the_link() {
-    outage(Fault::Vanish(Duration::from_millis(1000)), |r| matches!(r, ErrorReason::Read(_) | ErrorReason::Open(_)));
+    outage(Fault::Vanish(Duration::from_millis(1000)), |r| {
+        matches!(r, ErrorReason::Read(_) | ErrorReason::Open(_))
+    });
 }
 
 #[test]
@@ -311,7 +361,10 @@ fn loss_figures_for_the_outages() {
         Fault::Vanish(Duration::from_millis(1000)),
     ] {
         let (loss, s) = measure(fault, |b, s| streaming(s) && s.reconnects > b.reconnects);
-        assert!(loss.received > 0 && loss.gap < Duration::from_secs(5), "{s:?}");
+        assert!(
+            loss.received > 0 && loss.gap < Duration::from_secs(5),
+            "{s:?}"
+        );
     }
 }
 
@@ -328,7 +381,10 @@ fn latency_from_last_byte_written_to_sample_delivered() {
         .iter()
         .zip(&log)
         .map(|(s, r)| {
-            assert!(close3(s.sample.position_m, r.position_m, 0.0003), "records and samples out of step");
+            assert!(
+                close3(s.sample.position_m, r.position_m, 0.0003),
+                "records and samples out of step"
+            );
             if s.received >= r.at {
                 (s.received - r.at).as_secs_f64() * 1e6
             } else {

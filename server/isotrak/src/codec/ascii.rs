@@ -33,7 +33,11 @@ pub fn encode(rec: &DataRecord, list: &OutputList, out: &mut Vec<u8>) {
             _ => {
                 let d = decimals(item);
                 for &v in rec.values(item) {
-                    let v = if v.is_finite() { v.clamp(-limit(d), limit(d)) } else { 0.0 };
+                    let v = if v.is_finite() {
+                        v.clamp(-limit(d), limit(d))
+                    } else {
+                        0.0
+                    };
                     // Adding 0.0 turns -0.0 into 0.0 so zero prints without a sign.
                     out.extend_from_slice(format!("{:7.*}", d, v + 0.0).as_bytes());
                 }
@@ -126,7 +130,15 @@ mod tests {
         assert_eq!(parse_field(b"  13.95"), Some(13.95));
         assert_eq!(parse_field(b"-0.9713"), Some(-0.9713));
         assert_eq!(parse_field(b"+1.0000"), Some(1.0));
-        for bad in [&b"       "[..], b"  1 .00", b"  -.123", b"  12.3x", b"  12.", b"1.2.3 4", b" 1.00"] {
+        for bad in [
+            &b"       "[..],
+            b"  1 .00",
+            b"  -.123",
+            b"  12.3x",
+            b"  12.",
+            b"1.2.3 4",
+            b" 1.00",
+        ] {
             assert_eq!(parse_field(bad), None, "{:?}", String::from_utf8_lossy(bad));
         }
     }

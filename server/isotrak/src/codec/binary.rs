@@ -49,7 +49,11 @@ pub fn unpack(wire: &[u8]) -> Result<Vec<u8>, RecordError> {
             return Err(RecordError::Sync(at + n));
         }
         for i in 0..n {
-            let low = if at + i == 0 { wire[0] & !SYNC } else { wire[at + i] };
+            let low = if at + i == 0 {
+                wire[0] & !SYNC
+            } else {
+                wire[at + i]
+            };
             logical.push(low | ((tops >> i) & 1) << 7);
         }
         at += n + 1;
@@ -66,7 +70,13 @@ fn per_count(item: Item, units: Units, scale: &BinaryScale) -> f64 {
 }
 
 /// Appends `rec` as a binary wire record laid out by `list`.
-pub fn encode(rec: &DataRecord, list: &OutputList, units: Units, scale: &BinaryScale, out: &mut Vec<u8>) {
+pub fn encode(
+    rec: &DataRecord,
+    list: &OutputList,
+    units: Units,
+    scale: &BinaryScale,
+    out: &mut Vec<u8>,
+) {
     let mut logical = vec![b'0', b'0' + rec.station.min(9), rec.status];
     for &item in list.items() {
         let k = per_count(item, units, scale);

@@ -4,9 +4,7 @@
 //! panics. It knows one format and one list at a time; the driver reconfigures it.
 
 use super::list::OutputList;
-use super::record::{
-    BinaryScale, Format, Record, STATUS_LEN, Sample, StatusRecord, Units,
-};
+use super::record::{BinaryScale, Format, Record, STATUS_LEN, Sample, StatusRecord, Units};
 use super::{ascii, binary};
 
 /// What the decoder expects on the line.
@@ -58,10 +56,10 @@ pub struct Decoder {
     stats: DecoderStats,
 }
 
-enum Step {
-    Record(Record),
-    NeedMore,
-    Skip { bad: bool },
+/// Bytes at the front of the buffer that start no record: skip one; `bad` when a header
+/// matched but the record did not.
+struct Skip {
+    bad: bool,
 }
 
 impl Decoder {
@@ -121,9 +119,8 @@ impl Decoder {
     pub fn next_record(&mut self) -> Option<Record> {
         loop {
             match self.step() {
-                Step::Record(r) => return Some(r),
-                Step::NeedMore => return None,
-                Step::Skip { bad } => {
+                Ok(found) => return found,
+                Err(Skip { bad }) => {
                     self.start += 1;
                     self.stats.garbage_bytes += 1;
                     if bad {
@@ -143,14 +140,15 @@ impl Decoder {
         }
     }
 
-    fn step(&mut self) -> Step {
+    /// `Ok(Some)` a record, `Ok(None)` wait for more bytes, `Err` skip a byte.
+    fn step(&mut self) -> Result<Option<Record>, Skip> {
         let rest = &self.buf[self.start..];
         let Some(&first) = rest.first() else {
-            return Step::NeedMore;
+            return Ok(None);
         };
         if self.expect_status && (first & !binary::SYNC) == b'2' {
             let Some(raw) = rest.get(..STATUS_LEN) else {
-                return Step::NeedMore;
+                return Ok(None);
             };
             let mut status = StatusRecord {
                 raw: [0; STATUS_LEN],
@@ -158,37 +156,43 @@ impl Decoder {
             status.raw.copy_from_slice(raw);
             self.start += STATUS_LEN;
             self.stats.status_records += 1;
-            return Step::Record(Record::Status(status));
+            return Ok(Some(Record::Status(status)));
         }
         let cfg = &self.config;
         let (len, parsed) = match cfg.format {
             Format::Ascii => {
                 if first != b'0' {
-                    return Step::Skip { bad: false };
+                    return Err(Skip { bad: false });
                 }
                 if ascii::parse_header(&rest[..rest.len().min(3)], &cfg.stations).is_err() {
-                    return Step::Skip { bad: true };
+                    return Err(Skip { bad: true });
                 }
                 let len = cfg.list.ascii_len();
                 let Some(bytes) = rest.get(..len) else {
-                    return Step::NeedMore;
+                    return Ok(None);
                 };
                 (len, ascii::parse(bytes, &cfg.list, &cfg.stations))
             }
             Format::Binary => {
                 if first & binary::SYNC == 0 {
-                    return Step::Skip { bad: false };
+                    return Err(Skip { bad: false });
                 }
                 let len = cfg.list.binary_wire_len();
                 let avail = &rest[..rest.len().min(len)];
                 // A second sync mark inside the span means this one was cut short.
                 if avail.iter().skip(1).any(|&b| b & binary::SYNC != 0) {
-                    return Step::Skip { bad: true };
+                    return Err(Skip { bad: true });
                 }
                 let Some(bytes) = rest.get(..len) else {
-                    return Step::NeedMore;
+                    return Ok(None);
                 };
-                let parsed = binary::parse(bytes, &cfg.list, cfg.units, &cfg.binary_scale, &cfg.stations);
+                let parsed = binary::parse(
+                    bytes,
+                    &cfg.list,
+                    cfg.units,
+                    &cfg.binary_scale,
+                    &cfg.stations,
+                );
                 (len, parsed)
             }
         };
@@ -196,9 +200,9 @@ impl Decoder {
             Ok(rec) => {
                 self.start += len;
                 self.stats.records += 1;
-                Step::Record(Record::Data(rec))
+                Ok(Some(Record::Data(rec)))
             }
-            Err(_) => Step::Skip { bad: true },
+            Err(_) => Err(Skip { bad: true }),
         }
     }
 }

@@ -208,7 +208,13 @@ mod tests {
     fn parse_and_display_round_trip() {
         let l: OutputList = " 2, 11 ,1".parse().unwrap();
         assert_eq!(l.to_string(), "2,11,1");
-        assert_eq!("".parse::<OutputList>(), Err(ListError::UnknownItem(String::new())));
-        assert!(matches!("2,3".parse::<OutputList>(), Err(ListError::UnknownItem(_))));
+        assert_eq!(
+            "".parse::<OutputList>(),
+            Err(ListError::UnknownItem(String::new()))
+        );
+        assert!(matches!(
+            "2,3".parse::<OutputList>(),
+            Err(ListError::UnknownItem(_))
+        ));
     }
 }

@@ -14,6 +14,6 @@ pub use command::{Command, CommandReader};
 pub use decoder::{Decoder, DecoderConfig, DecoderStats};
 pub use list::{Item, ListError, OutputList};
 pub use record::{
-    BinaryScale, DataRecord, Format, OrientationSource, Record, RecordError, STATUS_LEN,
-    Sample, StatusRecord, Units, encode_record,
+    BinaryScale, DataRecord, Format, OrientationSource, Record, RecordError, STATUS_LEN, Sample,
+    StatusRecord, Units, encode_record,
 };

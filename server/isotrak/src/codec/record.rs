@@ -213,7 +213,13 @@ impl DataRecord {
 
     /// A record for `list` carrying this pose (position in `units`, unit quaternion):
     /// every orientation item the list names is filled from `q`.
-    pub fn from_pose(station: u8, status: u8, position: [f64; 3], q: Quat, list: &OutputList) -> Self {
+    pub fn from_pose(
+        station: u8,
+        status: u8,
+        position: [f64; 3],
+        q: Quat,
+        list: &OutputList,
+    ) -> Self {
         let axes = pose::axes_from_quat(q);
         let has = |i| list.contains(i);
         DataRecord {

@@ -92,7 +92,9 @@ impl DriverConfig {
             return Err(ConfigError::Stations(self.stations.clone()));
         }
         match self.mode {
-            Mode::Poll { rate_hz } if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) => {
+            Mode::Poll { rate_hz }
+                if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) =>
+            {
                 return Err(ConfigError::PollRate(rate_hz));
             }
             _ => {}
@@ -136,7 +138,10 @@ impl fmt::Display for ConfigError {
             ConfigError::Stations(s) => write!(f, "stations must be 1 and/or 2, got {s:?}"),
             ConfigError::PollRate(r) => write!(f, "poll rate must be in (0, 1000] Hz, got {r}"),
             ConfigError::Timeouts => {
-                write!(f, "read timeout must be positive and shorter than the silence timeout")
+                write!(
+                    f,
+                    "read timeout must be positive and shorter than the silence timeout"
+                )
             }
             ConfigError::Backoff => write!(f, "back-off must be positive and initial <= max"),
             ConfigError::Capacity => write!(f, "channel capacity must be positive"),

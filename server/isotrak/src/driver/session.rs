@@ -116,7 +116,11 @@ impl<'a> Session<'a> {
     }
 
     fn wait(&self, d: Duration) -> Result<(), End> {
-        if self.ctx.sleep(d) { Ok(()) } else { Err(End::Stopped) }
+        if self.ctx.sleep(d) {
+            Ok(())
+        } else {
+            Err(End::Stopped)
+        }
     }
 
     /// Reads what is there into the decoder; 0 on timeout.
@@ -128,7 +132,16 @@ impl<'a> Session<'a> {
                 self.decoder.push(&self.buf[..n]);
                 Ok(n)
             }
-            Err(e) if matches!(e.kind(), io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock | io::ErrorKind::Interrupted) => Ok(0),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::TimedOut
+                        | io::ErrorKind::WouldBlock
+                        | io::ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(0)
+            }
             Err(e) => Err(End::Lost(ErrorReason::Read(e.to_string()))),
         }
     }
@@ -184,7 +197,11 @@ impl<'a> Session<'a> {
         let cfg = self.cfg;
         let mut cmds = vec![Command::OutputList(cfg.list.clone())];
         if let Some(vector) = cfg.hemisphere {
-            cmds.extend(cfg.stations.iter().map(|&station| Command::Hemisphere { station, vector }));
+            cmds.extend(
+                cfg.stations
+                    .iter()
+                    .map(|&station| Command::Hemisphere { station, vector }),
+            );
         }
         cmds.push(match cfg.units {
             crate::codec::Units::Inches => Command::Inches,
@@ -255,7 +272,13 @@ impl<'a> Session<'a> {
     }
 
     /// Folds the decoder's new counts and the rate into the shared status.
-    fn report(&mut self, now: Instant, dropped: u64, window_start: &mut Instant, window_count: &mut u32) {
+    fn report(
+        &mut self,
+        now: Instant,
+        dropped: u64,
+        window_start: &mut Instant,
+        window_count: &mut u32,
+    ) {
         let stats = self.decoder.stats();
         let mut s = self.ctx.status.lock();
         s.records += stats.records - self.reported.records;

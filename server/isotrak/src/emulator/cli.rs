@@ -81,7 +81,13 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Cli, CliError> {
         match flag.as_str() {
             "--link" => cfg.link = Some(PathBuf::from(&value)),
             "--rate" => cfg.rate_hz = num(&value).filter(|r| *r > 0.0).ok_or_else(bad)?,
-            "--stations" => cfg.stations = value.parse().ok().filter(|s| (1..=2).contains(s)).ok_or_else(bad)?,
+            "--stations" => {
+                cfg.stations = value
+                    .parse()
+                    .ok()
+                    .filter(|s| (1..=2).contains(s))
+                    .ok_or_else(bad)?
+            }
             "--motion" => {
                 cfg.motion = match value.as_str() {
                     "pour" => Motion::Pour,
@@ -93,7 +99,9 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Cli, CliError> {
                 let script = Script::load(value.as_ref()).map_err(|e| CliError(e.to_string()))?;
                 cfg.motion = Motion::Script(script);
             }
-            "--reinit-silence" => cfg.reinit_silence = Duration::from_secs_f64(num(&value).ok_or_else(bad)?),
+            "--reinit-silence" => {
+                cfg.reinit_silence = Duration::from_secs_f64(num(&value).ok_or_else(bad)?)
+            }
             "--format" => {
                 cfg.power_up.format = match value.as_str() {
                     "ascii" => Format::Ascii,
@@ -108,14 +116,26 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Cli, CliError> {
                     _ => return Err(bad()),
                 }
             }
-            "--list" => cfg.power_up.list = value.parse::<OutputList>().map_err(|e| CliError(e.to_string()))?,
-            "--position-scale" => cfg.binary_scale.position_full_scale_in = num(&value).filter(|v| *v > 0.0).ok_or_else(bad)?,
-            "--angle-scale" => cfg.binary_scale.angle_deg_per_count = num(&value).filter(|v| *v > 0.0).ok_or_else(bad)?,
+            "--list" => {
+                cfg.power_up.list = value
+                    .parse::<OutputList>()
+                    .map_err(|e| CliError(e.to_string()))?
+            }
+            "--position-scale" => {
+                cfg.binary_scale.position_full_scale_in =
+                    num(&value).filter(|v| *v > 0.0).ok_or_else(bad)?
+            }
+            "--angle-scale" => {
+                cfg.binary_scale.angle_deg_per_count =
+                    num(&value).filter(|v| *v > 0.0).ok_or_else(bad)?
+            }
             "--seed" => cfg.seed = value.parse().map_err(|_| bad())?,
             "--fault-at" => {
                 let (at, fault) = value.split_once(':').ok_or_else(bad)?;
                 let at = Duration::from_secs_f64(num(at).ok_or_else(bad)?);
-                let fault: Fault = fault.parse().map_err(|e: super::fault::FaultParseError| CliError(e.to_string()))?;
+                let fault: Fault = fault
+                    .parse()
+                    .map_err(|e: super::fault::FaultParseError| CliError(e.to_string()))?;
                 cfg.scheduled.push((at, fault));
             }
             _ => return Err(CliError(format!("unknown option {flag}"))),
@@ -139,15 +159,27 @@ mod tests {
              --units cm --list 2,11 --continuous --position-scale 70 --angle-scale 0.01 --seed 9 --fault-at 5:stall",
         ));
         assert!(cli.is_err(), "fault needs its argument");
-        let mut a = args("--link /tmp/x --rate 120 --stations 2 --motion still --reinit-silence 0.5 --format binary");
-        a.extend(args("--units cm --list 2,11 --continuous --position-scale 70 --angle-scale 0.01 --seed 9"));
+        let mut a = args(
+            "--link /tmp/x --rate 120 --stations 2 --motion still --reinit-silence 0.5 --format binary",
+        );
+        a.extend(args(
+            "--units cm --list 2,11 --continuous --position-scale 70 --angle-scale 0.01 --seed 9",
+        ));
         a.extend(["--fault-at".to_string(), "5:vanish 2".to_string()]);
-        let Ok(Cli::Run(cfg)) = parse(a) else { panic!("did not parse") };
+        let Ok(Cli::Run(cfg)) = parse(a) else {
+            panic!("did not parse")
+        };
         assert_eq!(cfg.rate_hz, 120.0);
         assert_eq!(cfg.stations, 2);
         assert_eq!(cfg.power_up.format, Format::Binary);
         assert!(cfg.power_up.continuous);
-        assert_eq!(cfg.scheduled, vec![(Duration::from_secs(5), Fault::Vanish(Duration::from_secs(2)))]);
+        assert_eq!(
+            cfg.scheduled,
+            vec![(
+                Duration::from_secs(5),
+                Fault::Vanish(Duration::from_secs(2))
+            )]
+        );
         assert!(matches!(parse(args("--help")), Ok(Cli::Help)));
         assert!(parse(args("--rate")).is_err());
         assert!(parse(args("--bogus 1")).is_err());

@@ -57,7 +57,11 @@ impl FromStr for Fault {
                 .ok_or_else(err)
         };
         Ok(match kind {
-            "garbage" => Fault::Garbage(arg.and_then(|a| a.parse().ok()).filter(|&n| n <= 1 << 20).ok_or_else(err)?),
+            "garbage" => Fault::Garbage(
+                arg.and_then(|a| a.parse().ok())
+                    .filter(|&n| n <= 1 << 20)
+                    .ok_or_else(err)?,
+            ),
             "truncate" if arg.is_none() => Fault::Truncate,
             "baud" => Fault::Baud(secs(arg)?),
             "stall" => Fault::Stall(secs(arg)?),
@@ -98,10 +102,27 @@ mod tests {
     fn faults_parse_from_text() {
         assert_eq!("garbage 100".parse(), Ok(Fault::Garbage(100)));
         assert_eq!("truncate".parse(), Ok(Fault::Truncate));
-        assert_eq!("baud 1.5".parse(), Ok(Fault::Baud(Duration::from_millis(1500))));
-        assert_eq!(" stall  3 ".parse(), Ok(Fault::Stall(Duration::from_secs(3))));
-        assert_eq!("vanish 2".parse(), Ok(Fault::Vanish(Duration::from_secs(2))));
-        for bad in ["", "garbage", "garbage x", "truncate 1", "stall -1", "vanish NaN", "boom 1"] {
+        assert_eq!(
+            "baud 1.5".parse(),
+            Ok(Fault::Baud(Duration::from_millis(1500)))
+        );
+        assert_eq!(
+            " stall  3 ".parse(),
+            Ok(Fault::Stall(Duration::from_secs(3)))
+        );
+        assert_eq!(
+            "vanish 2".parse(),
+            Ok(Fault::Vanish(Duration::from_secs(2)))
+        );
+        for bad in [
+            "",
+            "garbage",
+            "garbage x",
+            "truncate 1",
+            "stall -1",
+            "vanish NaN",
+            "boom 1",
+        ] {
             assert!(bad.parse::<Fault>().is_err(), "{bad}");
         }
     }

@@ -79,7 +79,13 @@ fn pour() -> Script {
             .iter()
             .map(|&(t, position, roll)| {
                 let orientation = pose::quat_from_euler_deg([0.0, 0.0, roll]);
-                (t, Pose { position, orientation })
+                (
+                    t,
+                    Pose {
+                        position,
+                        orientation,
+                    },
+                )
             })
             .collect(),
     }
@@ -115,7 +121,13 @@ impl Script {
                 return Err(bad("time must increase"));
             }
             let orientation = pose::normalize([v[4], v[5], v[6], v[7]]);
-            keys.push((v[0], Pose { position: [v[1], v[2], v[3]], orientation }));
+            keys.push((
+                v[0],
+                Pose {
+                    position: [v[1], v[2], v[3]],
+                    orientation,
+                },
+            ));
         }
         Script::new(keys).ok_or(PoseFileError::Empty)
     }
@@ -135,7 +147,10 @@ impl Script {
         } else {
             first
         };
-        let i = self.keys.partition_point(|(k, _)| *k <= t).clamp(1, self.keys.len());
+        let i = self
+            .keys
+            .partition_point(|(k, _)| *k <= t)
+            .clamp(1, self.keys.len());
         let (t0, a) = self.keys[i - 1];
         let Some(&(t1, b)) = self.keys.get(i) else {
             return a;
@@ -190,11 +205,18 @@ mod tests {
 
     #[test]
     fn pose_file_interpolates_and_rejects_bad_lines() {
-        let s = Script::parse("# t x y z qw qx qy qz\n0 0 0 0 1 0 0 0\n\n2 1 0 0 1 0 0 0\n").unwrap();
+        let s =
+            Script::parse("# t x y z qw qx qy qz\n0 0 0 0 1 0 0 0\n\n2 1 0 0 1 0 0 0\n").unwrap();
         assert!((s.at(1.0).position[0] - 0.5).abs() < 1e-12);
         assert!((s.at(3.0).position[0] - 0.5).abs() < 1e-12, "loops");
-        assert!(matches!(Script::parse("0 0 0"), Err(PoseFileError::Line(1, _))));
-        assert!(matches!(Script::parse("1 0 0 0 1 0 0 0\n1 0 0 0 1 0 0 0"), Err(PoseFileError::Line(2, _))));
+        assert!(matches!(
+            Script::parse("0 0 0"),
+            Err(PoseFileError::Line(1, _))
+        ));
+        assert!(matches!(
+            Script::parse("1 0 0 0 1 0 0 0\n1 0 0 0 1 0 0 0"),
+            Err(PoseFileError::Line(2, _))
+        ));
         assert_eq!(Script::parse("# nothing"), Err(PoseFileError::Empty));
     }
 }

@@ -40,7 +40,11 @@ struct Timers {
 
 impl Runner {
     pub fn run(mut self) {
-        let mut device = Device::new(self.cfg.power_up.clone(), self.cfg.stations, self.cfg.binary_scale);
+        let mut device = Device::new(
+            self.cfg.power_up.clone(),
+            self.cfg.stations,
+            self.cfg.binary_scale,
+        );
         let mut reader = CommandReader::new();
         let mut rng = Rng::new(self.cfg.seed);
         let now = Instant::now();
@@ -60,7 +64,10 @@ impl Runner {
         let mut buf = [0u8; 256];
         while !self.stop.load(Ordering::Relaxed) {
             let now = Instant::now();
-            while scheduled.last().is_some_and(|(at, _)| timers.start + *at <= now) {
+            while scheduled
+                .last()
+                .is_some_and(|(at, _)| timers.start + *at <= now)
+            {
                 if let Some((_, f)) = scheduled.pop() {
                     self.apply(f, now, &mut timers, &mut rng);
                 }
@@ -75,13 +82,18 @@ impl Runner {
                 std::thread::sleep(POLL);
                 continue;
             }
-            let wait = next_emit.saturating_duration_since(now).clamp(Duration::from_millis(1), POLL);
+            let wait = next_emit
+                .saturating_duration_since(now)
+                .clamp(Duration::from_millis(1), POLL);
             match self.read(&mut buf, wait) {
                 Ok(n) => {
                     for &b in &buf[..n] {
                         let now = Instant::now();
                         // A hung unit or a garbled line hears nothing.
-                        if now < timers.stall_until || now < timers.silent_until || now < timers.baud_until {
+                        if now < timers.stall_until
+                            || now < timers.silent_until
+                            || now < timers.baud_until
+                        {
                             continue;
                         }
                         let Some(cmd) = reader.push(b) else { continue };
@@ -118,7 +130,9 @@ impl Runner {
     }
 
     fn read(&mut self, buf: &mut [u8], wait: Duration) -> io::Result<usize> {
-        let Some(pty) = &mut self.pty else { return Ok(0) };
+        let Some(pty) = &mut self.pty else {
+            return Ok(0);
+        };
         pty.master.set_timeout(wait).map_err(io::Error::from)?;
         match pty.master.read(buf) {
             Err(e) if e.kind() == io::ErrorKind::TimedOut => Ok(0),
