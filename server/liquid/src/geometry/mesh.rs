@@ -93,11 +93,11 @@ impl Cavity {
         let mut is_mouth = vec![false; triangles.len()];
         let mouth = mouth_polygon(&vertices, &triangles, &mouth_faces, &mut is_mouth, size)?;
 
+        let (facets, facet_faces) = group_facets(&planes, &is_mouth, &mouth, size);
         if require_convex {
-            check_convex(&vertices, &planes, size)?;
+            check_convex(&vertices, &planes, &facets, &facet_faces, size)?;
         }
         let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
-        let (facets, facet_faces) = group_facets(&planes, &is_mouth, size);
         Ok(Cavity {
             vertices,
             triangles,
@@ -261,21 +261,29 @@ fn mouth_polygon(
             .map(|&f| face_area(vertices, triangles[f as usize]))
             .sum::<f64>();
     let offset = normal.dot(centroid);
+    // Name the worst face: the one turned furthest from the mean plane, or standing furthest
+    // off it, with its furthest vertex.
+    let mut worst = (0.0, mouth_faces[0], 0u32, false);
     for &face in mouth_faces {
         let tri = triangles[face as usize];
         let [a, b, c] = tri.map(|i| vertices[i as usize]);
-        if (b - a).cross(c - a).dot(normal) <= 0.0 {
-            return Err(MeshError::NonPlanarMouth {
-                face,
-                vertex: tri[0],
-            });
-        }
-        if let Some(&vertex) = tri
+        let facing = (b - a).cross(c - a).normalize().dot(normal);
+        let (vertex, off) = tri
             .iter()
-            .find(|&&i| (normal.dot(vertices[i as usize]) - offset).abs() > PLANE_TOLERANCE * size)
-        {
-            return Err(MeshError::NonPlanarMouth { face, vertex });
+            .map(|&i| (i, (normal.dot(vertices[i as usize]) - offset).abs()))
+            .fold((tri[0], 0.0), |best, x| if x.1 > best.1 { x } else { best });
+        let badness = (1.0 - facing).max(off / size);
+        if badness > worst.0 {
+            worst = (
+                badness,
+                face,
+                vertex,
+                facing <= 0.0 || off > PLANE_TOLERANCE * size,
+            );
         }
+    }
+    if let (_, face, vertex, true) = worst {
+        return Err(MeshError::NonPlanarMouth { face, vertex });
     }
 
     // Boundary edges: mouth-face edges whose reverse is not a mouth-face edge. They keep the mouth
@@ -336,17 +344,28 @@ fn face_area(vertices: &[DVec3], tri: [u32; 3]) -> f64 {
     0.5 * (b - a).cross(c - a).length()
 }
 
-fn check_convex(vertices: &[DVec3], planes: &[Plane], size: f64) -> Result<(), MeshError> {
-    for (face, plane) in planes.iter().enumerate() {
-        for (vertex, v) in vertices.iter().enumerate() {
-            let distance = plane.normal.dot(*v) - plane.offset;
-            if distance > PLANE_TOLERANCE * size {
-                return Err(MeshError::NotConvex {
-                    face: face as u32,
-                    vertex: vertex as u32,
-                    distance,
-                });
-            }
+/// Every vertex on or behind every face plane. Coplanar faces are tested once, as their group;
+/// the cost is vertices × distinct planes, paid once at load.
+fn check_convex(
+    vertices: &[DVec3],
+    planes: &[Plane],
+    facets: &[Facet],
+    facet_faces: &[u32],
+    size: f64,
+) -> Result<(), MeshError> {
+    let tolerance = PLANE_TOLERANCE * size;
+    for facet in facets {
+        // A group's faces share its plane to within the tolerance: its first face stands for all.
+        let face = facet_faces[facet.faces.start];
+        let plane = planes[face as usize];
+        let distance = |v: &DVec3| plane.normal.dot(*v) - plane.offset;
+        if let Some(vertex) = vertices.iter().position(|v| distance(v) > tolerance) {
+            let distance = distance(&vertices[vertex]);
+            return Err(MeshError::NotConvex {
+                face,
+                vertex: vertex as u32,
+                distance,
+            });
         }
     }
     Ok(())
@@ -393,19 +412,44 @@ fn bounding_sphere(vertices: &[DVec3], box_center: DVec3) -> Sphere {
     }
 }
 
-/// Groups faces whose planes coincide (same outward normal and offset within tolerance).
-fn group_facets(planes: &[Plane], is_mouth: &[bool], size: f64) -> (Vec<Facet>, Vec<u32>) {
-    let mut groups: Vec<(Plane, bool, Vec<u32>)> = Vec::new();
+/// Groups faces whose planes coincide: the mouth faces (validated coplanar) form one group with
+/// the mouth plane; wall faces group by their plane rounded to `PLANE_TOLERANCE` (faces that
+/// round apart just stay separate planes, which the clipper handles equally well).
+fn group_facets(
+    planes: &[Plane],
+    is_mouth: &[bool],
+    mouth: &Mouth,
+    size: f64,
+) -> (Vec<Facet>, Vec<u32>) {
+    let quantum = PLANE_TOLERANCE * size;
+    let key = |p: &Plane| {
+        let q = |x: f64| (x / PLANE_TOLERANCE).round() as i64;
+        (
+            q(p.normal.x),
+            q(p.normal.y),
+            q(p.normal.z),
+            (p.offset / quantum).round() as i64,
+        )
+    };
+    let mut walls: HashMap<(i64, i64, i64, i64), usize> = HashMap::new();
+    let mut groups: Vec<(Plane, bool, Vec<u32>)> = vec![(
+        Plane {
+            normal: mouth.normal,
+            offset: mouth.normal.dot(mouth.centroid),
+        },
+        true,
+        Vec::new(),
+    )];
     for (face, plane) in planes.iter().enumerate() {
-        let same = groups.iter_mut().find(|(p, mouth, _)| {
-            *mouth == is_mouth[face]
-                && p.normal.dot(plane.normal) > 1.0 - 1e-12
-                && (p.offset - plane.offset).abs() <= PLANE_TOLERANCE * size
-        });
-        match same {
-            Some((_, _, faces)) => faces.push(face as u32),
-            None => groups.push((*plane, is_mouth[face], vec![face as u32])),
-        }
+        let group = if is_mouth[face] {
+            0
+        } else {
+            *walls.entry(key(plane)).or_insert_with(|| {
+                groups.push((*plane, false, Vec::new()));
+                groups.len() - 1
+            })
+        };
+        groups[group].2.push(face as u32);
     }
     let mut facet_faces = Vec::with_capacity(planes.len());
     let facets = groups
