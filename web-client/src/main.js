@@ -1,0 +1,105 @@
+// Pourlab viewer: wires the socket, the scene, the mouse and the panel together.
+// The socket writes `state`; the animation loop reads it (see state.js).
+
+import './style.css';
+import { createState, ledgerObject } from './state.js';
+import { Connection } from './connection.js';
+import { View } from './view.js';
+import { Interaction } from './interaction.js';
+import { Panel } from './panel.js';
+import { Api } from './api.js';
+
+const params = new URLSearchParams(location.search);
+const token = params.get('token') || '';
+
+const state = createState();
+const canvas = document.getElementById('view');
+const view = new View(canvas, state);
+const api = new Api(token);
+
+let panel = null;
+let interaction = null;
+const connection = new Connection(state, {
+  token,
+  onHello(hello) {
+    if (interaction) interaction.finish(false);
+    view.build(hello);
+    panel.onHello(hello);
+  },
+  onMessage(msg) {
+    if (msg.type === 'error') {
+      state.lastError = `${msg.error}: ${msg.message}`;
+      panel.status(state.lastError, 6000);
+      if (interaction) interaction.onServerError(msg);
+    }
+  },
+});
+// Pointer listeners before OrbitControls' own, so a grab switches the controls off first.
+interaction = new Interaction(canvas, view, state, connection, { onStatus: (t) => panel && panel.status(t) });
+view.createControls();
+panel = new Panel(document.getElementById('panel'), document.getElementById('banner'), document.getElementById('help'), {
+  state,
+  view,
+  api,
+  connection,
+  interaction,
+});
+
+let lastPanel = 0;
+function loop(now) {
+  interaction.tick(now);
+  view.update(now);
+  if (now - lastPanel > 200) {
+    lastPanel = now;
+    panel.refresh(now);
+  }
+}
+view.renderer.setAnimationLoop(loop);
+connection.open();
+
+// A read-only snapshot for tests and curious people (built on each read, never per frame).
+function snapshot() {
+  const hold = interaction.hold;
+  return {
+    connected: state.connected,
+    connectionState: state.connectionState,
+    role: state.role,
+    hellos: state.helloCount,
+    frames: state.frames,
+    badFrames: state.badFrames,
+    paused: !!(state.flags & 1),
+    streamRate: state.streamRate,
+    simRate: state.simRate,
+    fps: view.fps,
+    particlesInStore: state.particles.count,
+    particlesDrawn: view.particlesDrawn,
+    displayTime: view.displayTime,
+    posesSent: interaction.posesSent,
+    messagesSent: connection.sent,
+    holding: hold ? hold.id : null,
+    lastError: state.lastError,
+    ledger: ledgerObject(state),
+    sources: state.sources.map((s) => ({ id: s.id, position: s.position })),
+    lastFrame: {
+      time: state.time,
+      step: state.step,
+      containers: state.containers.map((c, i) => ({
+        index: c.index,
+        id: c.id,
+        movable: c.movable,
+        capacity_ml: c.capacity_ml,
+        volume_ml: c.volume_ml,
+        max_volume_ml: c.max_volume_ml,
+        surface_y: c.surface_y,
+        surface_vertices: c.surfaceCount,
+        holder: c.holder === 0xffff ? null : c.holder,
+        position: Array.from(c.pos),
+        orientation: Array.from(c.quat),
+        screen: view.screenBox(i),
+      })),
+    },
+  };
+}
+Object.defineProperty(window, 'pourlab', { get: snapshot, configurable: false, enumerable: true });
+// For tests: where a world point is on the screen (CSS pixels).
+window.pourlabToScreen = (x, y, z) => view.toScreen(x, y, z);

@@ -1,0 +1,220 @@
+// The viewer's picture of the world, decoded from the wire (docs/wire.md) into preallocated
+// storage. The socket handler writes it; the animation loop only reads it.
+
+import { ParticleStore } from './particles.js';
+
+/** Most surface-polygon vertices kept per container (the wire allows 65 535). */
+export const MAX_SURFACE = 1024;
+
+export const FLAG_PAUSED = 1;
+export const FLAG_RESYNC = 2;
+
+const LEDGER_FIELDS = ['initial', 'emitted', 'in_containers', 'in_flight', 'spilled', 'drift'];
+
+function makeContainer(spec) {
+  return {
+    index: spec.index,
+    id: spec.id,
+    movable: !!spec.movable,
+    capacity_ml: spec.capacity_ml,
+    level_method: spec.level_method,
+    mesh: spec.mesh,
+    // Pose of the latest frame and of the one before it (for interpolation).
+    pos: new Float32Array(3),
+    quat: new Float32Array([0, 0, 0, 1]),
+    prevPos: new Float32Array(3),
+    prevQuat: new Float32Array([0, 0, 0, 1]),
+    hasPose: false,
+    volume_ml: 0,
+    max_volume_ml: 0,
+    surface_y: NaN,
+    surfaceCount: 0,
+    surface: new Float32Array(MAX_SURFACE * 3),
+    holder: 0xffff,
+  };
+}
+
+export function createState() {
+  return {
+    connected: false,
+    connectionState: 'connecting',
+    retryAt: 0,
+    attempts: 0,
+    role: 'none',
+    hello: null,
+    helloCount: 0,
+    containers: [],
+    sources: [],
+    gravity: new Float64Array([0, -9.81, 0]),
+    groundY: 0,
+    frames: 0,
+    time: 0,
+    step: 0,
+    flags: 0,
+    ledger: new Float64Array(6),
+    // Wall-clock (performance.now(), ms) arrival of the latest frame and of the one before.
+    frameWall: 0,
+    prevFrameWall: 0,
+    prevFrameTime: 0,
+    particles: new ParticleStore(),
+    // Rates measured over ~1 s windows.
+    rateWindowStart: 0,
+    rateWindowFrames: 0,
+    rateWindowStep: 0,
+    rateWindowTime: 0,
+    streamRate: 0,
+    simRate: 0,
+    simSpeed: 1,
+    badFrames: 0,
+    lastError: '',
+  };
+}
+
+/** A `hello`: everything the client had is dropped and rebuilt from it. */
+export function applyHello(state, hello) {
+  state.hello = hello;
+  state.helloCount++;
+  state.role = hello.role || 'observer';
+  state.containers = (hello.containers || []).map(makeContainer);
+  state.sources = (hello.sources || []).map((s) => ({ ...s }));
+  const g = hello.gravity || [0, -9.81, 0];
+  state.gravity[0] = g[0];
+  state.gravity[1] = g[1];
+  state.gravity[2] = g[2];
+  state.groundY = hello.ground_y ?? 0;
+  state.frames = 0;
+  state.frameWall = 0;
+  state.prevFrameWall = 0;
+  state.particles.clear();
+}
+
+/**
+ * Decodes one binary frame into `state`. Returns false (and counts it) when the frame is
+ * malformed; a malformed frame changes nothing the renderer reads as a pose.
+ */
+export function applyFrame(state, buffer, now) {
+  const bytes = buffer.byteLength;
+  if (bytes < 72 || !state.hello) {
+    state.badFrames++;
+    return false;
+  }
+  const dv = new DataView(buffer);
+  if (dv.getUint8(0) !== 1 || dv.getUint8(1) !== 1 || !layoutOk(dv, bytes)) {
+    state.badFrames++;
+    return false;
+  }
+  const count = dv.getUint16(2, true);
+  const flags = dv.getUint32(4, true);
+  const time = dv.getFloat64(8, true);
+  const step = dv.getUint32(16, true) + dv.getUint32(20, true) * 4294967296;
+  const first = state.frames === 0;
+
+  state.prevFrameTime = first ? time : state.time;
+  state.prevFrameWall = first ? now : state.frameWall;
+  state.frameWall = now;
+  state.time = time;
+  state.step = step;
+  state.flags = flags;
+  for (let i = 0; i < 6; i++) state.ledger[i] = dv.getFloat64(24 + 8 * i, true);
+
+  let o = 72;
+  const containers = state.containers;
+  for (let c = 0; c < count; c++) {
+    // Record: position 0..12, orientation 12..28, volume 28, max volume 32, surface_y 36,
+    // S at 40, holder at 42, polygon from 44.
+    const rec = c < containers.length ? containers[c] : null;
+    const S = dv.getUint16(o + 40, true);
+    if (rec) {
+      const fresh = !rec.hasPose || first;
+      for (let k = 0; k < 3; k++) {
+        rec.prevPos[k] = fresh ? dv.getFloat32(o + 4 * k, true) : rec.pos[k];
+        rec.pos[k] = dv.getFloat32(o + 4 * k, true);
+      }
+      for (let k = 0; k < 4; k++) {
+        rec.prevQuat[k] = fresh ? dv.getFloat32(o + 12 + 4 * k, true) : rec.quat[k];
+        rec.quat[k] = dv.getFloat32(o + 12 + 4 * k, true);
+      }
+      rec.hasPose = true;
+      rec.volume_ml = dv.getFloat32(o + 28, true);
+      rec.max_volume_ml = dv.getFloat32(o + 32, true);
+      rec.surface_y = dv.getFloat32(o + 36, true);
+      rec.holder = dv.getUint16(o + 42, true);
+      const n = S < MAX_SURFACE ? S : MAX_SURFACE;
+      rec.surfaceCount = n;
+      const poly = rec.surface;
+      let p = o + 44;
+      for (let i = 0; i < n * 3; i++, p += 4) poly[i] = dv.getFloat32(p, true);
+    }
+    o += 44 + S * 12;
+  }
+
+  const particles = state.particles;
+  if (flags & FLAG_RESYNC) particles.clear();
+  const E = dv.getUint32(o, true);
+  o += 4;
+  for (let e = 0; e < E; e++, o += 36) {
+    particles.emit(
+      dv.getUint32(o, true),
+      dv.getFloat32(o + 4, true),
+      dv.getFloat32(o + 8, true),
+      dv.getFloat32(o + 12, true),
+      dv.getFloat32(o + 16, true),
+      dv.getFloat32(o + 20, true),
+      dv.getFloat32(o + 24, true),
+      dv.getFloat64(o + 28, true),
+    );
+  }
+  const K = dv.getUint32(o, true);
+  o += 4;
+  // Ends after emissions: ids are never reused after an end, so an end always refers to the
+  // id's latest parabola, even when it was emitted in this same frame (docs/wire.md, viewer notes).
+  for (let k = 0; k < K; k++, o += 8) particles.end(dv.getUint32(o, true));
+
+  state.frames++;
+  measureRates(state, now);
+  return true;
+}
+
+/** Walks the frame's variable-length parts: true when every part fits in `bytes`. */
+function layoutOk(dv, bytes) {
+  const count = dv.getUint16(2, true);
+  let o = 72;
+  for (let c = 0; c < count; c++) {
+    if (o + 44 > bytes) return false;
+    o += 44 + dv.getUint16(o + 40, true) * 12;
+  }
+  if (o + 4 > bytes) return false;
+  o += 4 + dv.getUint32(o, true) * 36;
+  if (o + 4 > bytes) return false;
+  o += 4 + dv.getUint32(o, true) * 8;
+  return o <= bytes;
+}
+
+function measureRates(state, now) {
+  if (state.rateWindowStart === 0 || state.frames === 1) {
+    state.rateWindowStart = now;
+    state.rateWindowFrames = 0;
+    state.rateWindowStep = state.step;
+    state.rateWindowTime = state.time;
+    return;
+  }
+  state.rateWindowFrames++;
+  const elapsed = now - state.rateWindowStart;
+  if (elapsed >= 1000) {
+    state.streamRate = (state.rateWindowFrames * 1000) / elapsed;
+    state.simRate = ((state.step - state.rateWindowStep) * 1000) / elapsed;
+    state.simSpeed = (state.time - state.rateWindowTime) / (elapsed / 1000);
+    state.rateWindowStart = now;
+    state.rateWindowFrames = 0;
+    state.rateWindowStep = state.step;
+    state.rateWindowTime = state.time;
+  }
+}
+
+export function ledgerObject(state) {
+  const out = {};
+  for (let i = 0; i < 6; i++) out[LEDGER_FIELDS[i]] = state.ledger[i];
+  return out;
+}
+
+export { LEDGER_FIELDS };
