@@ -94,12 +94,12 @@ fn starts_up_and_streams_ascii_quaternions_of_the_pour() {
         assert_eq!(s.sample.units, Units::Inches);
         assert_eq!(s.sample.orientation_from, OrientationSource::Quaternion);
     }
-    // Every sample is a pose the pour passes through: compare with the emulator's own log.
+    // Samples are poses the emulator sent (its log trails by a record, so not the last).
     let log = emu.sent_log();
-    let last = got.last().unwrap();
+    let mid = &got[got.len() / 2];
     assert!(
         log.iter()
-            .any(|r| close3(r.position_m, last.sample.position_m, 0.0003))
+            .any(|r| close3(r.position_m, mid.sample.position_m, 0.0003))
     );
     let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
     assert!((45.0..75.0).contains(&s.rate_hz), "rate {}", s.rate_hz);
@@ -220,18 +220,41 @@ fn rejects_an_impossible_config() {
     assert!(Driver::start(bad).is_err());
 }
 
-/// What one fault cost.
+/// What one fault cost, over the window from the injection to 0.5 s after recovery.
 struct Loss {
+    /// Records the emulator wrote whole in the window.
     intact_sent: usize,
-    received: usize,
+    /// Of those, how many came out of the driver.
+    delivered: usize,
+    /// Records a fault-free 60 Hz stream would have had in the window.
     nominal: usize,
+    /// Longest time without a sample in the window.
     gap: Duration,
 }
 
 impl Loss {
     fn lost_intact(&self) -> usize {
-        self.intact_sent.saturating_sub(self.received)
+        self.intact_sent - self.delivered
     }
+}
+
+/// Marks which records of `log` came out as `samples`: samples are an ordered subsequence
+/// of the intact records, so a greedy in-order match pairs them exactly.
+fn delivered(log: &[SentRecord], samples: &[TimedSample]) -> Vec<bool> {
+    let mut hit = vec![false; log.len()];
+    let mut i = 0;
+    for s in samples {
+        let found = log[i..].iter().position(|r| {
+            r.intact
+                && r.station == s.sample.station
+                && close3(r.position_m, s.sample.position_m, 0.0002)
+        });
+        if let Some(k) = found {
+            hit[i + k] = true;
+            i += k + 1;
+        }
+    }
+    hit
 }
 
 /// Streams, injects `fault`, waits for `recovered`, streams 0.5 s more, and counts.
@@ -249,37 +272,39 @@ fn measure(
     let after = wait_status(&driver, "recovery", |s| recovered(&before, s));
     std::thread::sleep(Duration::from_millis(500));
     let t1 = Instant::now();
-    std::thread::sleep(Duration::from_millis(100));
+    std::thread::sleep(Duration::from_millis(200));
     drain(&rx, &mut got);
-    let sent: Vec<SentRecord> = emu
-        .sent_log()
-        .into_iter()
-        .filter(|r| r.at >= t0 && r.at < t1)
-        .collect();
-    let window: Vec<Instant> = got
+    let log = emu.sent_log();
+    let hit = delivered(&log, &got);
+    let in_window = |r: &SentRecord| r.at >= t0 && r.at < t1;
+    let received: Vec<Instant> = got
         .iter()
         .map(|s| s.received)
-        .filter(|&r| r >= t0 && r < t1 + Duration::from_millis(5))
+        .filter(|&r| r >= t0 && r < t1)
         .collect();
-    let gap = window
+    let gap = received
         .windows(2)
         .map(|w| w[1] - w[0])
-        .chain(window.first().map(|&f| f - t0))
+        .chain(received.first().map(|&f| f - t0))
         .max()
         .unwrap_or(t1 - t0);
     let loss = Loss {
-        intact_sent: sent.iter().filter(|r| r.intact).count(),
-        received: window.len(),
+        intact_sent: log.iter().filter(|r| r.intact && in_window(r)).count(),
+        delivered: log
+            .iter()
+            .zip(&hit)
+            .filter(|(r, h)| **h && in_window(r))
+            .count(),
         nominal: ((t1 - t0).as_secs_f64() * 60.0).round() as usize,
         gap,
     };
     println!(
-        "loss {fault:?}: {} of {} intact records sent were lost; {} of a nominal {} received ({:.1}% lost); longest gap {:?}; final {:?}",
+        "loss {fault:?}: {} of {} intact records lost; {} of a nominal {} delivered ({:.1}% short); longest gap {:?}; final {:?}",
         loss.lost_intact(),
         loss.intact_sent,
-        loss.received,
+        loss.delivered,
         loss.nominal,
-        100.0 * (1.0 - loss.received as f64 / loss.nominal as f64).max(0.0),
+        100.0 * (1.0 - loss.delivered as f64 / loss.nominal as f64).max(0.0),
         loss.gap,
         after.state,
     );
@@ -303,7 +328,7 @@ fn a_truncated_record_costs_only_itself() {
     });
     assert_eq!(s.state, State::Streaming);
     assert!(loss.lost_intact() <= 1, "lost {}", loss.lost_intact());
-    assert!(loss.received + 2 >= loss.nominal);
+    assert!(loss.delivered + 3 >= loss.nominal);
 }
 
 /// A fault long enough for the watchdog: the driver must report the error, then recover.
@@ -362,7 +387,7 @@ fn loss_figures_for_the_outages() {
     ] {
         let (loss, s) = measure(fault, |b, s| streaming(s) && s.reconnects > b.reconnects);
         assert!(
-            loss.received > 0 && loss.gap < Duration::from_secs(5),
+            loss.delivered > 0 && loss.gap < Duration::from_secs(5),
             "{s:?}"
         );
     }
@@ -374,8 +399,21 @@ fn latency_from_last_byte_written_to_sample_delivered() {
     let (driver, rx) = Driver::start(config(&link)).unwrap();
     let got = take(&rx, 300);
     driver.stop();
-    let log = emu.sent_log();
-    assert!(log.len() >= got.len());
+    // The emulator logs a record just after writing it, so the log can trail the samples.
+    let end = Instant::now() + DEADLINE;
+    let log = loop {
+        let log = emu.sent_log();
+        if log.len() >= got.len() {
+            break log;
+        }
+        assert!(
+            Instant::now() < end,
+            "log has {} of {} records",
+            log.len(),
+            got.len()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
     // Nothing is lost without faults, so the n-th sample is the n-th record written.
     let mut micros: Vec<f64> = got
         .iter()

@@ -290,8 +290,6 @@ impl<'a> Session<'a> {
             s.rate_hz = f64::from(*window_count) / elapsed.as_secs_f64();
             *window_start = now;
             *window_count = 0;
-        } else if now.duration_since(*window_start) > self.cfg.silence_timeout {
-            s.rate_hz = 0.0;
         }
         self.reported = stats;
     }

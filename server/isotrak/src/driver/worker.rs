@@ -19,7 +19,10 @@ pub(crate) fn run(cfg: DriverConfig, ctx: Ctx) {
                 let (end, streamed) = Session::new(&cfg, &ctx, port).run();
                 match end {
                     End::Stopped => break,
-                    End::Lost(reason) => ctx.status.set_state(State::Error(reason)),
+                    End::Lost(reason) => {
+                        ctx.status.lock().rate_hz = 0.0;
+                        ctx.status.set_state(State::Error(reason));
+                    }
                 }
                 if streamed {
                     // A session that worked resets the back-off: the next loss is news.

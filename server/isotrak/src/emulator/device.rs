@@ -151,5 +151,10 @@ mod tests {
         assert_eq!(d.settings, Settings::default());
         assert_eq!(d.records(&Motion::Pour, 0.0).len(), 2);
         assert_eq!(d.records(&Motion::Pour, 0.0)[1].bytes.len(), 47);
+        d.handle(Command::ContinuousOn);
+        d.handle(Command::Suspend);
+        assert!(!d.streaming());
+        d.handle(Command::Resume);
+        assert!(d.streaming());
     }
 }
