@@ -1,0 +1,403 @@
+//! The HTTP API (JSON) and its OpenAPI document, generated from the same handlers by
+//! utoipa-axum so that the two cannot drift. Owns request validation: nothing malformed or
+//! out of range is sent to the sim thread. Must not touch the world except through `SimInput`.
+
+use std::sync::{Arc, LazyLock};
+
+use axum::Json;
+use axum::extract::{FromRequest, Path as UrlPath, Request, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use liquid::{Pose, World};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::{Modify, OpenApi, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use crate::app::AppState;
+use crate::auth::Controller;
+use crate::errors::{ApiError, ErrorBody};
+use crate::path::{MAX_DURATION_S, MAX_KEYFRAMES};
+use crate::scene_json::{self, ParseError, PoseJson, SceneJson, TiltJson};
+use crate::sim::{MAX_STEP_REQUEST, PathTimes, SimInput, SimStatus};
+use crate::state::StateJson;
+
+/// Most request bodies: a path of 1000 keyframes is ~150 kB.
+pub const BODY_LIMIT: usize = 1 << 20;
+/// Scenes may carry meshes.
+pub const SCENE_BODY_LIMIT: usize = 4 << 20;
+
+#[derive(OpenApi)]
+#[openapi(
+    info(title = "Pourlab", description = "Drive the liquid world: scenes, poses, paths, taps and the clock. \
+        Lengths in metres, volumes in mL, angles in degrees, quaternions [x, y, z, w]."),
+    components(schemas(ErrorBody)),
+    modifiers(&BearerAuth)
+)]
+struct ApiDoc;
+
+struct BearerAuth;
+
+impl Modify for BearerAuth {
+    fn modify(&self, api: &mut utoipa::openapi::OpenApi) {
+        let components = api.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "token",
+            SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
+        );
+    }
+}
+
+/// Every API route, with its documentation.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(get_scene, put_scene))
+        .routes(routes!(get_state))
+        .routes(routes!(put_pose))
+        .routes(routes!(post_path, delete_path))
+        .routes(routes!(put_source))
+        .routes(routes!(pause))
+        .routes(routes!(resume))
+        .routes(routes!(reset))
+        .routes(routes!(step))
+        .routes(routes!(healthz))
+        .routes(routes!(metrics))
+        .routes(routes!(openapi_json))
+        .routes(routes!(crate::ws::ws_upgrade))
+}
+
+static OPENAPI_JSON: LazyLock<String> = LazyLock::new(|| {
+    routes()
+        .split_for_parts()
+        .1
+        .to_pretty_json()
+        .expect("the OpenAPI document serialises")
+});
+
+/// A JSON body read with a size limit; errors name the field (`keyframes[3].t: ...`).
+pub struct JsonBody<T, const LIMIT: usize = BODY_LIMIT>(pub T);
+
+impl<S: Send + Sync, T: DeserializeOwned, const LIMIT: usize> FromRequest<S>
+    for JsonBody<T, LIMIT>
+{
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, _: &S) -> Result<Self, ApiError> {
+        let declared = req
+            .headers()
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<usize>().ok());
+        if declared.is_some_and(|n| n > LIMIT) {
+            return Err(ApiError::TooLarge { limit: LIMIT });
+        }
+        // With the length checked, a body that still fails to buffer went over the limit
+        // while streaming (chunked) or broke off; either way it is not read.
+        let bytes = axum::body::to_bytes(req.into_body(), LIMIT)
+            .await
+            .map_err(|_| ApiError::TooLarge { limit: LIMIT })?;
+        match scene_json::from_json(&bytes) {
+            Ok(v) => Ok(JsonBody(v)),
+            Err(ParseError::Syntax(m)) => Err(ApiError::MalformedJson(m)),
+            Err(ParseError::Invalid(m)) => Err(ApiError::Invalid(m)),
+        }
+    }
+}
+
+/// The scene now running, with every default filled in.
+#[utoipa::path(get, path = "/api/scene", tag = "scene",
+    responses((status = 200, body = SceneJson)))]
+async fn get_scene(State(state): State<AppState>) -> Json<SceneJson> {
+    Json(state.sim.scene.borrow().scene.as_ref().clone())
+}
+
+/// Replaces the scene (same schema as the scene files). Keeps the paused/running state.
+#[utoipa::path(put, path = "/api/scene", tag = "scene", request_body = SceneJson,
+    security(("token" = [])),
+    responses((status = 200, body = SceneJson), (status = 400, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody)))]
+async fn put_scene(
+    State(state): State<AppState>,
+    _: Controller,
+    JsonBody(scene): JsonBody<SceneJson, SCENE_BODY_LIMIT>,
+) -> Result<Json<SceneJson>, ApiError> {
+    let scene = Arc::new(scene);
+    replace(&state, scene.clone()).await?;
+    Ok(Json(scene.as_ref().clone()))
+}
+
+/// Builds the world off the async threads (look-up tables take a moment), then swaps it in.
+async fn replace(state: &AppState, scene: Arc<SceneJson>) -> Result<SimStatus, ApiError> {
+    let model = scene.to_scene().map_err(ApiError::Invalid)?;
+    let world = tokio::task::spawn_blocking(move || World::new(&model))
+        .await
+        .map_err(|_| ApiError::Unavailable)?
+        .map_err(|e| ApiError::Invalid(e.to_string()))?;
+    let world = Box::new(world);
+    Ok(state
+        .sim
+        .ask(|reply| SimInput::Replace {
+            world,
+            scene,
+            reply,
+        })
+        .await?)
+}
+
+/// Time, step, every container's pose, volume and level, particles in flight, the ledger.
+#[utoipa::path(get, path = "/api/state", tag = "state", responses((status = 200, body = StateJson)))]
+async fn get_state(State(state): State<AppState>) -> Result<Json<StateJson>, ApiError> {
+    Ok(Json(
+        state.sim.ask(|reply| SimInput::State { reply }).await?,
+    ))
+}
+
+/// Moves a movable container (from the next step). Cancels its path.
+#[utoipa::path(put, path = "/api/containers/{id}/pose", tag = "containers", request_body = PoseJson,
+    params(("id" = String, Path, description = "container id")), security(("token" = [])),
+    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+async fn put_pose(
+    State(state): State<AppState>,
+    _: Controller,
+    UrlPath(id): UrlPath<String>,
+    JsonBody(pose): JsonBody<PoseJson>,
+) -> Result<StatusCode, ApiError> {
+    let pose = pose.to_pose("pose").map_err(ApiError::Invalid)?;
+    state
+        .sim
+        .ask(|reply| SimInput::SetPose {
+            container: id,
+            pose,
+            slot: None,
+            reply,
+        })
+        .await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+#[derive(Debug, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PathBody {
+    /// 1 to 1000 keyframes, `t` strictly increasing.
+    pub keyframes: Vec<KeyframeJson>,
+}
+
+#[derive(Debug, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct KeyframeJson {
+    /// Seconds of simulated time from now (≥ 0).
+    pub t: f64,
+    pub position: [f64; 3],
+    #[serde(default)]
+    pub orientation: Option<[f64; 4]>,
+    #[serde(default)]
+    pub tilt_deg: Option<TiltJson>,
+}
+
+fn check_keyframes(body: &PathBody) -> Result<Vec<(f64, Pose)>, ApiError> {
+    let n = body.keyframes.len();
+    if n == 0 || n > MAX_KEYFRAMES {
+        return Err(ApiError::Invalid(format!(
+            "keyframes: give 1 to {MAX_KEYFRAMES} (got {n})"
+        )));
+    }
+    let mut previous = -1.0;
+    body.keyframes
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            let field = format!("keyframes[{i}]");
+            if !(k.t.is_finite() && k.t >= 0.0 && k.t <= MAX_DURATION_S) {
+                return Err(ApiError::Invalid(format!(
+                    "{field}.t: must be in [0, {MAX_DURATION_S}] s"
+                )));
+            }
+            if k.t <= previous {
+                return Err(ApiError::Invalid(format!(
+                    "{field}.t: times must increase strictly"
+                )));
+            }
+            previous = k.t;
+            let pose = PoseJson {
+                position: k.position,
+                orientation: k.orientation,
+                tilt_deg: k.tilt_deg,
+            };
+            Ok((k.t, pose.to_pose(&field).map_err(ApiError::Invalid)?))
+        })
+        .collect()
+}
+
+/// Moves a container along keyframes (Catmull-Rom positions, slerped orientations), applied
+/// by the sim thread every step in simulated time.
+#[utoipa::path(post, path = "/api/containers/{id}/path", tag = "containers", request_body = PathBody,
+    params(("id" = String, Path, description = "container id")), security(("token" = [])),
+    responses((status = 200, body = PathTimes), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody)))]
+async fn post_path(
+    State(state): State<AppState>,
+    _: Controller,
+    UrlPath(id): UrlPath<String>,
+    JsonBody(body): JsonBody<PathBody>,
+) -> Result<Json<PathTimes>, ApiError> {
+    let keys = check_keyframes(&body)?;
+    Ok(Json(
+        state
+            .sim
+            .ask(|reply| SimInput::SetPath {
+                container: id,
+                keys,
+                reply,
+            })
+            .await?,
+    ))
+}
+
+/// Cancels a container's path; it stays where it is.
+#[utoipa::path(delete, path = "/api/containers/{id}/path", tag = "containers",
+    params(("id" = String, Path, description = "container id")), security(("token" = [])),
+    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody)))]
+async fn delete_path(
+    State(state): State<AppState>,
+    _: Controller,
+    UrlPath(id): UrlPath<String>,
+) -> Result<StatusCode, ApiError> {
+    state
+        .sim
+        .ask(|reply| SimInput::ClearPath {
+            container: id,
+            reply,
+        })
+        .await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+#[derive(Debug, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SourceBody {
+    #[serde(default)]
+    pub on: Option<bool>,
+    /// mL/s, ≥ 0.
+    #[serde(default)]
+    pub rate_ml_per_s: Option<f64>,
+}
+
+/// Turns a tap on or off and/or sets its rate.
+#[utoipa::path(put, path = "/api/sources/{id}", tag = "sources", request_body = SourceBody,
+    params(("id" = String, Path, description = "source id")), security(("token" = [])),
+    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 422, body = ErrorBody)))]
+async fn put_source(
+    State(state): State<AppState>,
+    _: Controller,
+    UrlPath(id): UrlPath<String>,
+    JsonBody(body): JsonBody<SourceBody>,
+) -> Result<StatusCode, ApiError> {
+    if let Some(rate) = body.rate_ml_per_s
+        && !(rate.is_finite() && rate >= 0.0)
+    {
+        return Err(ApiError::Invalid(format!(
+            "rate_ml_per_s: must be finite and ≥ 0 (got {rate})"
+        )));
+    }
+    let (on, rate_ml_per_s) = (body.on, body.rate_ml_per_s);
+    state
+        .sim
+        .ask(|reply| SimInput::SetSource {
+            source: id,
+            on,
+            rate_ml_per_s,
+            slot: None,
+            reply,
+        })
+        .await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+#[utoipa::path(post, path = "/api/sim/pause", tag = "sim", security(("token" = [])),
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+async fn pause(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
+    Ok(Json(
+        state.sim.ask(|reply| SimInput::Pause { reply }).await?,
+    ))
+}
+
+#[utoipa::path(post, path = "/api/sim/resume", tag = "sim", security(("token" = [])),
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+async fn resume(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
+    Ok(Json(
+        state.sim.ask(|reply| SimInput::Resume { reply }).await?,
+    ))
+}
+
+/// Rebuilds the world from the current scene (time 0, initial volumes).
+#[utoipa::path(post, path = "/api/sim/reset", tag = "sim", security(("token" = [])),
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+async fn reset(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
+    let scene = state.sim.scene.borrow().scene.clone();
+    Ok(Json(replace(&state, scene).await?))
+}
+
+#[derive(Debug, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StepBody {
+    /// 1 to 1,000,000.
+    pub steps: u64,
+}
+
+/// Runs `steps` steps as fast as it can, while paused; answers when they are done.
+#[utoipa::path(post, path = "/api/sim/step", tag = "sim", request_body = StepBody, security(("token" = [])),
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody),
+        (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+async fn step(
+    State(state): State<AppState>,
+    _: Controller,
+    JsonBody(body): JsonBody<StepBody>,
+) -> Result<Json<SimStatus>, ApiError> {
+    if body.steps == 0 || body.steps > MAX_STEP_REQUEST {
+        return Err(ApiError::Invalid(format!(
+            "steps: must be 1 to {MAX_STEP_REQUEST} (got {})",
+            body.steps
+        )));
+    }
+    let steps = body.steps;
+    Ok(Json(
+        state
+            .sim
+            .ask(|reply| SimInput::Step { steps, reply })
+            .await?,
+    ))
+}
+
+#[derive(Serialize, ToSchema)]
+struct Health {
+    status: &'static str,
+}
+
+#[utoipa::path(get, path = "/healthz", tag = "ops", responses((status = 200, body = Health)))]
+async fn healthz() -> Json<Health> {
+    Json(Health { status: "ok" })
+}
+
+/// Prometheus text: step time, steps per second, clients, frames sent/dropped, bytes out.
+#[utoipa::path(get, path = "/metrics", tag = "ops", responses((status = 200, content_type = "text/plain")))]
+async fn metrics(State(state): State<AppState>) -> Response {
+    (
+        [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
+        state.metrics.render(),
+    )
+        .into_response()
+}
+
+/// This document.
+#[utoipa::path(get, path = "/api/openapi.json", tag = "ops", responses((status = 200, content_type = "application/json")))]
+async fn openapi_json() -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/json")],
+        OPENAPI_JSON.as_str(),
+    )
+        .into_response()
+}

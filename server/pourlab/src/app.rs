@@ -1,0 +1,107 @@
+//! The running server's shared state and its router: `app(state)` for tests with `oneshot`,
+//! `Server::start` to build the world and its thread. Owns wiring only.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use anyhow::Context;
+use axum::Router;
+use tokio::sync::watch;
+
+use crate::config::{Config, Limits};
+use crate::metrics::Metrics;
+use crate::sim::{self, SimConfig, SimHandle, SimThread};
+use crate::{api, web};
+
+#[derive(Clone)]
+pub struct AppState(Arc<Inner>);
+
+pub struct Inner {
+    pub sim: SimHandle,
+    pub metrics: Arc<Metrics>,
+    pub limits: Limits,
+    pub web_dir: PathBuf,
+    pub rate: u32,
+    pub stream_rate: u32,
+    token: Option<String>,
+    /// Turns true when the server stops: sockets close themselves.
+    pub shutdown: watch::Receiver<bool>,
+    /// Which controller slots (the `holder` numbers of the wire format) are taken.
+    pub slots: Mutex<Vec<bool>>,
+}
+
+impl std::ops::Deref for AppState {
+    type Target = Inner;
+    fn deref(&self) -> &Inner {
+        &self.0
+    }
+}
+
+impl AppState {
+    pub fn token(&self) -> Option<&str> {
+        self.token.as_deref()
+    }
+}
+
+/// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback.
+pub fn app(state: AppState) -> Router {
+    let (router, _) = api::routes().split_for_parts();
+    router.fallback(web::static_files).with_state(state)
+}
+
+/// A started world: its thread and the state the router serves.
+pub struct Server {
+    pub state: AppState,
+    sim: SimThread,
+    shutdown: watch::Sender<bool>,
+}
+
+impl Server {
+    pub fn start(config: &Config) -> anyhow::Result<Server> {
+        let scene = config.scene.to_scene().map_err(anyhow::Error::msg)?;
+        let world = liquid::World::new(&scene).map_err(|e| anyhow::anyhow!("scene: {e}"))?;
+        let metrics = Arc::new(Metrics::default());
+        let sim_config = SimConfig {
+            rate: config.rate,
+            stream_rate: config.stream_rate,
+        };
+        let (sim, handle) = sim::start(
+            world,
+            Arc::new(config.scene.clone()),
+            sim_config,
+            metrics.clone(),
+        )
+        .context("starting the simulation thread")?;
+        let (shutdown, shutdown_rx) = watch::channel(false);
+        let state = AppState(Arc::new(Inner {
+            sim: handle,
+            metrics,
+            limits: config.limits,
+            web_dir: config.web_dir.clone(),
+            rate: config.rate,
+            stream_rate: config.stream_rate,
+            token: config.token.clone(),
+            shutdown: shutdown_rx,
+            slots: Mutex::new(vec![
+                false;
+                config.limits.max_clients.min(usize::from(u16::MAX - 1))
+            ]),
+        }));
+        Ok(Server {
+            state,
+            sim,
+            shutdown,
+        })
+    }
+
+    /// Tells sockets to close (they watch `shutdown`).
+    pub fn begin_shutdown(&self) {
+        self.shutdown.send_replace(true);
+    }
+
+    /// Stops and joins the simulation thread.
+    pub fn stop(self) {
+        self.begin_shutdown();
+        self.sim.stop();
+    }
+}

@@ -1,0 +1,80 @@
+//! The Pourlab server: a fixed-rate liquid world on its own thread, streamed over WebSocket
+//! and driven over HTTP. The only crate that knows JSON, HTTP and WebSocket.
+//!
+//! - [`cli`], [`config`]: the command line and what a server needs to start.
+//! - [`scene_json`], [`scenes`]: the scene file format and the built-in scenes.
+//! - [`sim`]: the thread that owns the world; [`path`]: keyframe paths it applies.
+//! - [`api`], [`auth`], [`errors`], [`state`]: the HTTP API, its token, its errors, `/api/state`.
+//! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`.
+//! - [`metrics`], [`web`]: `/metrics` and the viewer's files.
+
+pub mod api;
+pub mod app;
+pub mod auth;
+pub mod cli;
+pub mod config;
+pub mod errors;
+pub mod metrics;
+pub mod path;
+pub mod scene_json;
+pub mod scenes;
+pub mod sim;
+pub mod state;
+pub mod web;
+pub mod wire;
+pub mod ws;
+
+use std::future::{Future, IntoFuture};
+use std::io::Write;
+use std::time::Duration;
+
+pub use app::{AppState, Server, app};
+pub use config::Config;
+
+/// How long open connections get to finish after a shutdown signal.
+const DRAIN_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Runs the server until `shutdown` resolves, then closes sockets and joins the sim thread.
+pub async fn run(
+    config: Config,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> anyhow::Result<()> {
+    let listener = tokio::net::TcpListener::bind(config.bind).await?;
+    let addr = listener.local_addr()?;
+    let server = Server::start(&config)?;
+    let control = match server.state.token() {
+        Some(token) => format!("http://{addr}/?token={token}"),
+        None => format!("http://{addr}/ (no auth)"),
+    };
+    // On stdout, flushed: scripts and tests read the address from this line.
+    println!("Pourlab is running: observe http://{addr}/  control {control}");
+    std::io::stdout().flush()?;
+    tracing::info!(%addr, rate = config.rate, stream_rate = config.stream_rate, "serving");
+
+    let mut stopping = server.state.shutdown.clone();
+    let serve = axum::serve(listener, app(server.state.clone()))
+        .with_graceful_shutdown(async move {
+            let _ = stopping.wait_for(|stop| *stop).await;
+        })
+        .into_future();
+    let mut serve = tokio::spawn(serve);
+    let served = tokio::select! {
+        _ = shutdown => {
+            tracing::info!("shutting down");
+            server.begin_shutdown();
+            match tokio::time::timeout(DRAIN_TIMEOUT, &mut serve).await {
+                Ok(r) => r,
+                Err(_) => {
+                    tracing::warn!("connections still open after {DRAIN_TIMEOUT:?}; closing them");
+                    serve.abort();
+                    Ok(Ok(()))
+                }
+            }
+        }
+        r = &mut serve => r,
+    };
+    server.stop();
+    served??;
+    tracing::info!("stopped");
+    Ok(())
+}

@@ -1,0 +1,451 @@
+//! The scene file format (JSON) and its conversion to `liquid::Scene`.
+//! Owns the serialisable scene and pose types and their validation messages; the model's own
+//! checks (`liquid::SceneError`, which name their fields) are passed through unchanged.
+//! Must not touch the world: this is parsing only.
+
+use glam::{DQuat, DVec3};
+use liquid::{ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// Segments of a lathe when the file gives none: smooth enough to look round, few enough
+/// for the exact level kernel.
+const DEFAULT_LATHE_SEGMENTS: u32 = 32;
+
+/// A whole scene: what `GET /api/scene` returns and `PUT /api/scene` takes, and what the
+/// built-in scene files contain. Missing fields take the model's defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneJson {
+    /// m/s², default `[0, -9.81, 0]`.
+    pub gravity: [f64; 3],
+    /// Particles per mL when liquid changes state (the thesis's N = 10).
+    pub particles_per_ml: f64,
+    /// Particles below this height are removed and counted as spilled (m).
+    pub ground_y: f64,
+    /// The fixed step Δt (s).
+    pub dt: f64,
+    /// Seed of the emission jitter: same seed and inputs, same world.
+    pub seed: u64,
+    pub outflow: OutflowJson,
+    /// Worst level error a container's level model may make (mm).
+    pub level_error_budget_mm: f64,
+    /// Standard deviation of the velocity jitter drawn once per emitted particle (m/s).
+    pub jitter: f64,
+    pub sources: Vec<SourceJson>,
+    pub containers: Vec<ContainerJson>,
+}
+
+impl Default for SceneJson {
+    fn default() -> SceneJson {
+        let d = Scene::default();
+        SceneJson {
+            gravity: d.gravity.to_array(),
+            particles_per_ml: d.particles_per_ml,
+            ground_y: d.ground_y,
+            dt: d.dt,
+            seed: d.seed,
+            outflow: match d.outflow {
+                OutflowLaw::Instant => OutflowJson::Instant,
+                OutflowLaw::Weir { .. } => OutflowJson::Weir,
+            },
+            level_error_budget_mm: d.level_error_budget_mm,
+            jitter: d.jitter_m_per_s,
+            sources: Vec::new(),
+            containers: Vec::new(),
+        }
+    }
+}
+
+/// How an over-full container releases its excess: `weir` (a rate-limited pour over the
+/// rim) or `instant` (the thesis's rule: all of it in one step).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum OutflowJson {
+    Weir,
+    Instant,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SourceJson {
+    pub id: String,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub rate_ml_per_s: f64,
+    #[serde(default = "yes")]
+    pub on: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ContainerJson {
+    pub id: String,
+    #[serde(default)]
+    pub movable: bool,
+    pub shape: ShapeJson,
+    pub pose: PoseJson,
+    #[serde(default)]
+    pub volume_ml: f64,
+}
+
+/// A container's cavity in its local frame: origin at the centre of the base, +y the axis,
+/// the mouth at the top. Metres.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeJson {
+    Cylinder {
+        radius: f64,
+        height: f64,
+        segments: u32,
+    },
+    Frustum {
+        bottom_radius: f64,
+        top_radius: f64,
+        height: f64,
+        segments: u32,
+    },
+    Box {
+        size: [f64; 3],
+    },
+    Bowl {
+        radius: f64,
+        depth: f64,
+        segments: u32,
+        rings: u32,
+    },
+    /// A solid of revolution: `[radius, height]` pairs from the base up.
+    Lathe {
+        profile: Vec<[f64; 2]>,
+        #[serde(default = "lathe_segments")]
+        segments: u32,
+    },
+    /// A closed convex triangle mesh with outward faces; `mouth` lists the open faces.
+    Mesh {
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[u32; 3]>,
+        mouth: Vec<u32>,
+    },
+}
+
+fn lathe_segments() -> u32 {
+    DEFAULT_LATHE_SEGMENTS
+}
+
+/// A pose: `position` plus either `orientation` (a quaternion `[x, y, z, w]`, normalised on
+/// input) or `tilt_deg` (the thesis's θ, φ, ψ in degrees). Neither means upright.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PoseJson {
+    pub position: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<[f64; 4]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_deg: Option<TiltJson>,
+}
+
+/// The thesis's tilt: φ about the container's x axis, then θ about z; ψ spins it about its
+/// own axis first. Degrees.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TiltJson {
+    #[serde(default)]
+    pub theta: f64,
+    #[serde(default)]
+    pub phi: f64,
+    #[serde(default)]
+    pub psi: f64,
+}
+
+/// Why a body could not be read as a scene or pose.
+#[derive(Debug, PartialEq)]
+pub enum ParseError {
+    /// Not JSON at all.
+    Syntax(String),
+    /// JSON, but a field is of the wrong type, missing, unknown or out of range.
+    Invalid(String),
+}
+
+impl std::fmt::Display for ParseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParseError::Syntax(m) | ParseError::Invalid(m) => f.write_str(m),
+        }
+    }
+}
+
+/// Reads JSON into `T`, naming the path of the field at fault (`containers[1].shape...`).
+pub fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ParseError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    match serde_path_to_error::deserialize::<_, T>(de) {
+        Ok(v) => Ok(v),
+        Err(e) => {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let at = if path == "." {
+                String::new()
+            } else {
+                format!("{path}: ")
+            };
+            match inner.classify() {
+                serde_json::error::Category::Data => {
+                    Err(ParseError::Invalid(format!("{at}{inner}")))
+                }
+                _ => Err(ParseError::Syntax(format!("{at}{inner}"))),
+            }
+        }
+    }
+}
+
+/// Parses a scene file and checks it the way the model will, without building a world.
+pub fn parse_scene(bytes: &[u8]) -> Result<(SceneJson, Scene), ParseError> {
+    let json: SceneJson = from_json(bytes)?;
+    let scene = json.to_scene().map_err(ParseError::Invalid)?;
+    Ok((json, scene))
+}
+
+fn vec3(field: &str, v: [f64; 3]) -> Result<DVec3, String> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(DVec3::from_array(v))
+    } else {
+        Err(format!("{field}: every coordinate must be finite"))
+    }
+}
+
+fn finite(field: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{field}: must be finite"))
+    }
+}
+
+/// A unit quaternion from `[x, y, z, w]`; refuses what cannot be normalised.
+pub fn quat(field: &str, q: [f64; 4]) -> Result<DQuat, String> {
+    let q = DQuat::from_array(q);
+    let len = q.length();
+    if !q.is_finite() || !len.is_finite() || len < 1e-6 {
+        return Err(format!(
+            "{field}: a quaternion [x, y, z, w] of finite, non-zero length is needed (got length {len})"
+        ));
+    }
+    Ok(q / len)
+}
+
+impl PoseJson {
+    pub fn to_pose(&self, field: &str) -> Result<Pose, String> {
+        let position = vec3(&format!("{field}.position"), self.position)?;
+        match (self.orientation, self.tilt_deg) {
+            (Some(_), Some(_)) => Err(format!(
+                "{field}: give either orientation or tilt_deg, not both"
+            )),
+            (Some(q), None) => Ok(Pose::new(
+                position,
+                quat(&format!("{field}.orientation"), q)?,
+            )),
+            (None, Some(t)) => {
+                let theta = finite(&format!("{field}.tilt_deg.theta"), t.theta)?;
+                let phi = finite(&format!("{field}.tilt_deg.phi"), t.phi)?;
+                let psi = finite(&format!("{field}.tilt_deg.psi"), t.psi)?;
+                Ok(Pose::from_tilt_deg(position, theta, phi, psi))
+            }
+            (None, None) => Ok(Pose::new(position, DQuat::IDENTITY)),
+        }
+    }
+}
+
+impl ShapeJson {
+    fn to_shape(&self, field: &str) -> Result<Shape, String> {
+        Ok(match self {
+            ShapeJson::Cylinder {
+                radius,
+                height,
+                segments,
+            } => Shape::Cylinder {
+                radius: *radius,
+                height: *height,
+                segments: *segments,
+            },
+            ShapeJson::Frustum {
+                bottom_radius,
+                top_radius,
+                height,
+                segments,
+            } => Shape::Frustum {
+                bottom_radius: *bottom_radius,
+                top_radius: *top_radius,
+                height: *height,
+                segments: *segments,
+            },
+            ShapeJson::Box { size } => Shape::Box {
+                size: vec3(&format!("{field}.box.size"), *size)?,
+            },
+            ShapeJson::Bowl {
+                radius,
+                depth,
+                segments,
+                rings,
+            } => Shape::Bowl {
+                radius: *radius,
+                depth: *depth,
+                segments: *segments,
+                rings: *rings,
+            },
+            ShapeJson::Lathe { profile, segments } => Shape::Lathe {
+                profile: profile.iter().map(|p| (p[0], p[1])).collect(),
+                segments: *segments,
+            },
+            ShapeJson::Mesh {
+                vertices,
+                triangles,
+                mouth,
+            } => Shape::Mesh {
+                vertices: vertices.iter().map(|v| DVec3::from_array(*v)).collect(),
+                triangles: triangles.clone(),
+                mouth: mouth.clone(),
+            },
+        })
+    }
+}
+
+impl SceneJson {
+    /// The model's scene. Numbers the model checks itself (ranges, shapes) are left to
+    /// `World::new`, whose errors name the field; this checks what only JSON can get wrong.
+    pub fn to_scene(&self) -> Result<Scene, String> {
+        let sources = self
+            .sources
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                Ok(SourceSpec {
+                    id: s.id.clone(),
+                    position: vec3(&format!("sources[{i}].position"), s.position)?,
+                    velocity: vec3(&format!("sources[{i}].velocity"), s.velocity)?,
+                    rate_ml_per_s: s.rate_ml_per_s,
+                    on: s.on,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let containers = self
+            .containers
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                if !(c.volume_ml.is_finite() && c.volume_ml >= 0.0) {
+                    return Err(format!(
+                        "containers[{i}].volume_ml: must be finite and not negative (got {})",
+                        c.volume_ml
+                    ));
+                }
+                Ok(ContainerSpec {
+                    id: c.id.clone(),
+                    movable: c.movable,
+                    shape: c.shape.to_shape(&format!("containers[{i}].shape"))?,
+                    pose: c.pose.to_pose(&format!("containers[{i}].pose"))?,
+                    volume_ml: c.volume_ml,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Scene {
+            gravity: vec3("gravity", self.gravity)?,
+            particles_per_ml: self.particles_per_ml,
+            ground_y: self.ground_y,
+            dt: self.dt,
+            seed: self.seed,
+            jitter_m_per_s: self.jitter,
+            outflow: match self.outflow {
+                OutflowJson::Weir => OutflowLaw::DEFAULT_WEIR,
+                OutflowJson::Instant => OutflowLaw::Instant,
+            },
+            level_error_budget_mm: self.level_error_budget_mm,
+            sources,
+            containers,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check_invalid(json: &str, expected_prefix: &str) {
+        match parse_scene(json.as_bytes()) {
+            Err(ParseError::Invalid(m)) => {
+                assert!(
+                    m.starts_with(expected_prefix),
+                    "{m:?} should start with {expected_prefix:?}"
+                )
+            }
+            other => panic!("expected Invalid({expected_prefix}...), got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn wrong_type_names_the_path() {
+        check_invalid(
+            r#"{"containers": [
+                {"id": "a", "shape": {"box": {"size": [0.1, 0.1, 0.1]}}, "pose": {"position": [0,0,0]}},
+                {"id": "b", "shape": {"cylinder": {"radius": "wide", "height": 0.1, "segments": 8}},
+                 "pose": {"position": [0,0,0]}}]}"#,
+            "containers[1].shape.cylinder.radius: invalid type",
+        );
+    }
+
+    #[test]
+    fn unknown_field_is_refused() {
+        check_invalid(r#"{"gravty": [0, -9.8, 0]}"#, "gravty: unknown field");
+    }
+
+    #[test]
+    fn negative_volume_is_refused() {
+        check_invalid(
+            r#"{"containers": [{"id": "a", "shape": {"box": {"size": [0.1, 0.1, 0.1]}},
+                "pose": {"position": [0,0,0]}, "volume_ml": -1}]}"#,
+            "containers[0].volume_ml: must be finite and not negative",
+        );
+    }
+
+    #[test]
+    fn zero_quaternion_is_refused_and_others_normalised() {
+        let pose = |q: [f64; 4]| PoseJson {
+            position: [0.0; 3],
+            orientation: Some(q),
+            tilt_deg: None,
+        };
+        assert!(
+            pose([0.0; 4])
+                .to_pose("p")
+                .unwrap_err()
+                .starts_with("p.orientation:")
+        );
+        let q = pose([0.0, 0.0, 0.0, 2.0]).to_pose("p").unwrap().orientation;
+        assert!((q.length() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn syntax_error_is_not_a_data_error() {
+        assert!(matches!(
+            parse_scene(b"{\"gravity\": [0,"),
+            Err(ParseError::Syntax(_))
+        ));
+    }
+
+    #[test]
+    fn tilt_goes_through_the_models_convention() {
+        let json = PoseJson {
+            position: [1.0, 2.0, 3.0],
+            orientation: None,
+            tilt_deg: Some(TiltJson {
+                theta: 30.0,
+                phi: 10.0,
+                psi: 5.0,
+            }),
+        };
+        let expected = Pose::from_tilt_deg(DVec3::new(1.0, 2.0, 3.0), 30.0, 10.0, 5.0);
+        assert_eq!(json.to_pose("p").unwrap(), expected);
+    }
+}

@@ -1,0 +1,82 @@
+//! Built-in scenes (JSON files embedded in the binary) and loading a scene by name or path.
+//! Owns the catalogue only; parsing is `scene_json`'s.
+
+use crate::scene_json::{SceneJson, parse_scene};
+use anyhow::{Context, anyhow};
+use liquid::Scene;
+
+pub struct BuiltIn {
+    pub name: &'static str,
+    pub about: &'static str,
+    pub json: &'static str,
+}
+
+/// The thesis's tap released 1 cc per frame; at our 1 kHz that would be 1000 mL/s, a fire
+/// hose, so `thesis` uses a kitchen tap's 60 mL/s. Its cups are 12-segment cylinders: 12 wall
+/// quads plus base and mouth make the thesis's 14 polygons per container.
+pub const BUILT_IN: &[BuiltIn] = &[
+    BuiltIn {
+        name: "thesis",
+        about: "the thesis's experiment: a tap at top right (60 mL/s), a fixed cup on the left, \
+                a movable cup on the right under the tap (14 polygons each)",
+        json: include_str!("../scenes/thesis.json"),
+    },
+    BuiltIn {
+        name: "pour",
+        about: "pouring from cup to cup: a movable jug holding 450 mL above a fixed, empty glass",
+        json: include_str!("../scenes/pour.json"),
+    },
+    BuiltIn {
+        name: "scoop",
+        about: "scooping: a fixed basin holding 12 L and a movable empty cup above it",
+        json: include_str!("../scenes/scoop.json"),
+    },
+];
+
+/// A built-in scene by name, else a JSON file at that path. Errors name the field at fault.
+pub fn load(name_or_path: &str) -> anyhow::Result<(SceneJson, Scene)> {
+    if let Some(b) = BUILT_IN.iter().find(|b| b.name == name_or_path) {
+        return parse_scene(b.json.as_bytes())
+            .map_err(|e| anyhow!("built-in scene {:?}: {e}", b.name));
+    }
+    let bytes = std::fs::read(name_or_path).with_context(|| {
+        let names: Vec<_> = BUILT_IN.iter().map(|b| b.name).collect();
+        format!(
+            "{name_or_path:?} is not a built-in scene ({}) nor a readable file",
+            names.join(", ")
+        )
+    })?;
+    parse_scene(&bytes).map_err(|e| anyhow!("scene file {name_or_path}: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_built_in_scene_builds_a_world() {
+        for b in BUILT_IN {
+            let (_, scene) = load(b.name).unwrap();
+            if let Err(e) = liquid::World::new(&scene) {
+                panic!("built-in scene {}: {e}", b.name);
+            }
+        }
+    }
+
+    #[test]
+    fn thesis_cups_have_fourteen_polygons() {
+        let (json, _) = load("thesis").unwrap();
+        for c in &json.containers {
+            let crate::scene_json::ShapeJson::Cylinder { segments, .. } = c.shape else {
+                panic!("{} is not a cylinder", c.id)
+            };
+            assert_eq!(segments + 2, 14, "{}: walls + base + mouth", c.id);
+        }
+    }
+
+    #[test]
+    fn a_missing_file_names_the_built_ins() {
+        let e = load("/no/such/scene.json").unwrap_err().to_string();
+        assert!(e.contains("thesis, pour, scoop"), "{e}");
+    }
+}

@@ -1,0 +1,728 @@
+//! The simulation thread: the only owner of the `World`. It steps at a fixed rate with a
+//! bounded catch-up, drains a bounded input channel (`SimInput`) before each step, applies
+//! keyframe paths and controller grabs, and publishes frames (encoded once) through a
+//! latest-wins `watch` plus a short log for clients that fell a few frames behind.
+//! Must not: block on clients or do IO; every reply is a non-blocking oneshot send.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use liquid::{Pose, World};
+use tokio::sync::{oneshot, watch};
+
+use crate::metrics::{Metrics, set_f64};
+use crate::path::{MAX_KEYFRAMES, Path};
+use crate::scene_json::SceneJson;
+use crate::state::{self, StateJson};
+use crate::wire::{Frame, FrameEncoder, HelloBody, NO_HOLDER};
+
+/// Inputs waiting for the sim thread; beyond this, requests are answered "busy".
+pub const INPUT_QUEUE: usize = 1024;
+/// Frames kept for clients that fell behind; about 2 s at 60 frames/s.
+pub const FRAME_LOG: usize = 128;
+/// The most steps one `/api/sim/step` may ask for: ~17 simulated minutes at 1 kHz.
+pub const MAX_STEP_REQUEST: u64 = 1_000_000;
+/// A grab lapses after this long without a message from its holder.
+pub const GRAB_TIMEOUT: Duration = Duration::from_secs(5);
+
+pub type Reply<T> = oneshot::Sender<Result<T, SimError>>;
+
+/// Everything that changes the world, as closed values: validated before they are sent.
+pub enum SimInput {
+    /// `slot`: the controller that sends it (must hold the container); `None` from HTTP.
+    SetPose {
+        container: String,
+        pose: Pose,
+        slot: Option<u16>,
+        reply: Reply<()>,
+    },
+    /// Keyframes as (seconds from now, pose), strictly increasing from ≥ 0.
+    SetPath {
+        container: String,
+        keys: Vec<(f64, Pose)>,
+        reply: Reply<PathTimes>,
+    },
+    ClearPath {
+        container: String,
+        reply: Reply<()>,
+    },
+    SetSource {
+        source: String,
+        on: Option<bool>,
+        rate_ml_per_s: Option<f64>,
+        slot: Option<u16>,
+        reply: Reply<()>,
+    },
+    Grab {
+        container: String,
+        slot: u16,
+        reply: Reply<()>,
+    },
+    Release {
+        container: String,
+        slot: u16,
+        reply: Reply<()>,
+    },
+    /// A controller went away: its grabs end.
+    Disconnect {
+        slot: u16,
+    },
+    Pause {
+        reply: Reply<SimStatus>,
+    },
+    Resume {
+        reply: Reply<SimStatus>,
+    },
+    /// Runs `steps` steps now; only while paused.
+    Step {
+        steps: u64,
+        reply: Reply<SimStatus>,
+    },
+    /// A new world (built off this thread) and the scene it came from.
+    Replace {
+        world: Box<World>,
+        scene: Arc<SceneJson>,
+        reply: Reply<SimStatus>,
+    },
+    State {
+        reply: Reply<StateJson>,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    UnknownContainer(String),
+    UnknownSource(String),
+    Fixed(String),
+    Held { container: String, by: u16 },
+    NotHeld(String),
+    NotPaused,
+    Invalid(String),
+    Busy,
+    Stopped,
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::UnknownContainer(id) => write!(f, "no container with id {id:?}"),
+            SimError::UnknownSource(id) => write!(f, "no source with id {id:?}"),
+            SimError::Fixed(id) => write!(f, "container {id:?} is fixed and cannot be moved"),
+            SimError::Held { container, by } => {
+                write!(f, "container {container:?} is held by controller {by}")
+            }
+            SimError::NotHeld(id) => write!(f, "grab container {id:?} first"),
+            SimError::NotPaused => write!(f, "pause the simulation before stepping it"),
+            SimError::Invalid(m) => f.write_str(m),
+            SimError::Busy => write!(f, "the simulation's input queue is full"),
+            SimError::Stopped => write!(f, "the simulation has stopped"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct SimStatus {
+    pub paused: bool,
+    pub step: u64,
+    pub time: f64,
+    pub generation: u64,
+}
+
+/// When a new path starts and ends, in simulated seconds.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct PathTimes {
+    pub start_time: f64,
+    pub end_time: f64,
+}
+
+/// What a scene's clients need: published on every scene change.
+#[derive(Debug)]
+pub struct SceneInfo {
+    pub generation: u64,
+    pub scene: Arc<SceneJson>,
+    pub hello: HelloBody,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct SimConfig {
+    pub rate: u32,
+    pub stream_rate: u32,
+}
+
+impl SimConfig {
+    /// Steps one tick may run to catch up: two frames' worth, so a stall costs at most a
+    /// couple of frames of lag and the loop can never spiral.
+    pub fn max_catch_up(&self) -> u64 {
+        (2 * u64::from(self.rate) / u64::from(self.stream_rate)).max(1)
+    }
+}
+
+/// The handlers' side: send inputs, read frames and scene info.
+#[derive(Clone)]
+pub struct SimHandle {
+    tx: SyncSender<SimInput>,
+    pub frames: watch::Receiver<Arc<Frame>>,
+    pub scene: watch::Receiver<Arc<SceneInfo>>,
+    pub log: Arc<Mutex<VecDeque<Arc<Frame>>>>,
+    /// Set by a client that needs a full frame; the next publish makes one.
+    pub want_full: Arc<AtomicBool>,
+    metrics: Arc<Metrics>,
+}
+
+impl SimHandle {
+    /// Sends an input without waiting (bounded: refused when the queue is full).
+    pub fn send(&self, input: SimInput) -> Result<(), SimError> {
+        self.tx.try_send(input).map_err(|e| match e {
+            TrySendError::Full(_) => {
+                self.metrics
+                    .inputs_refused_busy_total
+                    .fetch_add(1, Ordering::Relaxed);
+                SimError::Busy
+            }
+            TrySendError::Disconnected(_) => SimError::Stopped,
+        })
+    }
+
+    /// Sends an input and waits for the sim thread's answer.
+    pub async fn ask<T>(&self, make: impl FnOnce(Reply<T>) -> SimInput) -> Result<T, SimError> {
+        let (tx, rx) = oneshot::channel();
+        self.send(make(tx))?;
+        rx.await.map_err(|_| SimError::Stopped)?
+    }
+
+    /// Frames after `seq` still in the log, oldest first (empty if none or if they are gone).
+    pub fn frames_after(&self, seq: u64, upto: u64) -> Option<Vec<Arc<Frame>>> {
+        let log = self.log.lock().expect("frame log poisoned");
+        let first = log.front()?.seq;
+        if seq + 1 < first {
+            return None;
+        }
+        Some(
+            log.iter()
+                .filter(|f| f.seq > seq && f.seq <= upto)
+                .cloned()
+                .collect(),
+        )
+    }
+}
+
+/// The running thread; `stop` ends and joins it.
+pub struct SimThread {
+    stop: Arc<AtomicBool>,
+    thread: JoinHandle<()>,
+}
+
+impl SimThread {
+    pub fn stop(self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if self.thread.join().is_err() {
+            tracing::error!("the simulation thread panicked");
+        }
+    }
+}
+
+pub fn start(
+    world: World,
+    scene: Arc<SceneJson>,
+    config: SimConfig,
+    metrics: Arc<Metrics>,
+) -> std::io::Result<(SimThread, SimHandle)> {
+    let (tx, rx) = sync_channel(INPUT_QUEUE);
+    let mut encoder = FrameEncoder::default();
+    let count = world.containers().len();
+    let first = encoder.publish(&world, &vec![NO_HOLDER; count], false, 0, 1, true);
+    let (frames_tx, frames) = watch::channel(Arc::new(first));
+    let info = SceneInfo {
+        generation: 1,
+        hello: HelloBody::new(&world, scene.clone(), config.rate, config.stream_rate),
+        scene: scene.clone(),
+    };
+    let (scene_tx, scene_rx) = watch::channel(Arc::new(info));
+    let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
+    let want_full = Arc::new(AtomicBool::new(false));
+    let stop = Arc::new(AtomicBool::new(false));
+    let sim = Sim {
+        paths: vec![None; count],
+        holds: vec![None; count],
+        world,
+        scene,
+        generation: 1,
+        paused: false,
+        encoder,
+        seq: 0,
+        frames_tx,
+        scene_tx,
+        log: log.clone(),
+        want_full: want_full.clone(),
+        metrics: metrics.clone(),
+        config,
+        holder_buf: Vec::with_capacity(count),
+        steps_dropped: 0,
+        window: Window {
+            start: Instant::now(),
+            steps: 0,
+            nanos: 0,
+        },
+    };
+    let thread = {
+        let stop = stop.clone();
+        std::thread::Builder::new()
+            .name("sim".into())
+            .spawn(move || sim.run(&rx, &stop))?
+    };
+    let handle = SimHandle {
+        tx,
+        frames,
+        scene: scene_rx,
+        log,
+        want_full,
+        metrics,
+    };
+    Ok((SimThread { stop, thread }, handle))
+}
+
+#[derive(Clone, Copy)]
+struct Hold {
+    slot: u16,
+    last_heard: Instant,
+}
+
+/// Steps and step time over the current second, for the gauges.
+struct Window {
+    start: Instant,
+    steps: u64,
+    nanos: u64,
+}
+
+struct Sim {
+    world: World,
+    scene: Arc<SceneJson>,
+    generation: u64,
+    paused: bool,
+    paths: Vec<Option<Path>>,
+    holds: Vec<Option<Hold>>,
+    encoder: FrameEncoder,
+    seq: u64,
+    frames_tx: watch::Sender<Arc<Frame>>,
+    scene_tx: watch::Sender<Arc<SceneInfo>>,
+    log: Arc<Mutex<VecDeque<Arc<Frame>>>>,
+    want_full: Arc<AtomicBool>,
+    metrics: Arc<Metrics>,
+    config: SimConfig,
+    holder_buf: Vec<u16>,
+    steps_dropped: u64,
+    window: Window,
+}
+
+impl Sim {
+    fn run(mut self, rx: &Receiver<SimInput>, stop: &AtomicBool) {
+        let rate = f64::from(self.config.rate);
+        let step_period = Duration::from_secs_f64(1.0 / rate);
+        let frame_period = Duration::from_secs_f64(1.0 / f64::from(self.config.stream_rate));
+        let max_catch_up = self.config.max_catch_up();
+        // Steps are due at clock + k·period; the clock restarts on resume and after a drop.
+        let mut clock = Instant::now();
+        let mut done: u64 = 0;
+        let mut next_frame = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            let now = Instant::now();
+            if self.paused {
+                self.drain(rx);
+                clock = now;
+                done = 0;
+            } else {
+                let due = ((now - clock).as_secs_f64() * rate) as u64;
+                let behind = due.saturating_sub(done);
+                let run = behind.min(max_catch_up);
+                for _ in 0..run {
+                    self.drain(rx);
+                    if self.paused {
+                        break;
+                    }
+                    self.step_once();
+                    done += 1;
+                }
+                if !self.paused && behind > run {
+                    let dropped = behind - run;
+                    self.steps_dropped += dropped;
+                    self.metrics
+                        .steps_dropped_total
+                        .fetch_add(dropped, Ordering::Relaxed);
+                    done += dropped;
+                }
+            }
+            self.expire_grabs(now);
+            self.update_window(now);
+            if now >= next_frame {
+                self.publish();
+                next_frame += frame_period;
+                if next_frame <= now {
+                    next_frame = now + frame_period;
+                }
+            }
+            let next_step = if self.paused {
+                next_frame
+            } else {
+                clock + step_period.mul_f64((done + 1) as f64)
+            };
+            let wait = next_step
+                .min(next_frame)
+                .saturating_duration_since(Instant::now());
+            match rx.recv_timeout(wait) {
+                Ok(input) => self.handle(input),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+        }
+    }
+
+    fn drain(&mut self, rx: &Receiver<SimInput>) {
+        while let Ok(input) = rx.try_recv() {
+            self.handle(input);
+        }
+    }
+
+    fn step_once(&mut self) {
+        let next_t = self.world.time() + self.world.dt();
+        for (i, slot) in self.paths.iter_mut().enumerate() {
+            if let Some(path) = slot {
+                // Checked when the path was accepted: a movable container, finite poses.
+                let applied = self.world.set_pose(i, path.pose_at(next_t));
+                debug_assert!(applied.is_ok(), "path pose refused: {applied:?}");
+                if next_t >= path.end_time() {
+                    *slot = None;
+                }
+            }
+        }
+        let t = Instant::now();
+        self.world.step();
+        let nanos = t.elapsed().as_nanos() as u64;
+        self.window.steps += 1;
+        self.window.nanos += nanos;
+        self.metrics.steps_total.fetch_add(1, Ordering::Relaxed);
+        self.metrics
+            .step_nanos_total
+            .fetch_add(nanos, Ordering::Relaxed);
+        self.encoder.record(self.world.events());
+    }
+
+    fn update_window(&mut self, now: Instant) {
+        let elapsed = now - self.window.start;
+        if elapsed >= Duration::from_secs(1) {
+            let w = &self.window;
+            set_f64(
+                &self.metrics.steps_per_second,
+                w.steps as f64 / elapsed.as_secs_f64(),
+            );
+            let mean = if w.steps > 0 {
+                w.nanos as f64 * 1e-9 / w.steps as f64
+            } else {
+                0.0
+            };
+            set_f64(&self.metrics.step_seconds_recent, mean);
+            self.window = Window {
+                start: now,
+                steps: 0,
+                nanos: 0,
+            };
+        }
+    }
+
+    fn publish(&mut self) {
+        self.holder_buf.clear();
+        self.holder_buf
+            .extend(self.holds.iter().map(|h| h.map_or(NO_HOLDER, |h| h.slot)));
+        self.seq += 1;
+        let want_full = self.want_full.swap(false, Ordering::Relaxed);
+        let frame = Arc::new(self.encoder.publish(
+            &self.world,
+            &self.holder_buf,
+            self.paused,
+            self.seq,
+            self.generation,
+            want_full,
+        ));
+        {
+            let mut log = self.log.lock().expect("frame log poisoned");
+            if log.len() == FRAME_LOG {
+                log.pop_front();
+            }
+            log.push_back(frame.clone());
+        }
+        self.frames_tx.send_replace(frame);
+        self.metrics
+            .frames_published_total
+            .fetch_add(1, Ordering::Relaxed);
+    }
+
+    fn expire_grabs(&mut self, now: Instant) {
+        for hold in &mut self.holds {
+            if hold.is_some_and(|h| now - h.last_heard > GRAB_TIMEOUT) {
+                *hold = None;
+            }
+        }
+    }
+
+    /// Any message from a controller keeps its grabs alive.
+    fn touch(&mut self, slot: u16) {
+        let now = Instant::now();
+        for h in self.holds.iter_mut().flatten() {
+            if h.slot == slot {
+                h.last_heard = now;
+            }
+        }
+    }
+
+    fn container(&self, id: &str) -> Result<usize, SimError> {
+        self.world
+            .container_index(id)
+            .ok_or_else(|| SimError::UnknownContainer(id.to_string()))
+    }
+
+    fn movable(&self, id: &str) -> Result<usize, SimError> {
+        let i = self.container(id)?;
+        if self.world.containers()[i].movable() {
+            Ok(i)
+        } else {
+            Err(SimError::Fixed(id.to_string()))
+        }
+    }
+
+    fn status(&self) -> SimStatus {
+        SimStatus {
+            paused: self.paused,
+            step: self.world.step_count(),
+            time: self.world.time(),
+            generation: self.generation,
+        }
+    }
+
+    fn handle(&mut self, input: SimInput) {
+        // A reply whose asker has gone (timed out, disconnected) is simply dropped.
+        match input {
+            SimInput::SetPose {
+                container,
+                pose,
+                slot,
+                reply,
+            } => {
+                let _ = reply.send(self.set_pose(&container, pose, slot));
+            }
+            SimInput::SetPath {
+                container,
+                keys,
+                reply,
+            } => {
+                let _ = reply.send(self.set_path(&container, &keys));
+            }
+            SimInput::ClearPath { container, reply } => {
+                let r = self.container(&container).map(|i| self.paths[i] = None);
+                let _ = reply.send(r);
+            }
+            SimInput::SetSource {
+                source,
+                on,
+                rate_ml_per_s,
+                slot,
+                reply,
+            } => {
+                if let Some(slot) = slot {
+                    self.touch(slot);
+                }
+                let _ = reply.send(self.set_source(&source, on, rate_ml_per_s));
+            }
+            SimInput::Grab {
+                container,
+                slot,
+                reply,
+            } => {
+                self.touch(slot);
+                let _ = reply.send(self.grab(&container, slot));
+            }
+            SimInput::Release {
+                container,
+                slot,
+                reply,
+            } => {
+                self.touch(slot);
+                let r = self
+                    .container(&container)
+                    .and_then(|i| match self.holds[i] {
+                        Some(h) if h.slot == slot => {
+                            self.holds[i] = None;
+                            Ok(())
+                        }
+                        _ => Err(SimError::NotHeld(container.clone())),
+                    });
+                let _ = reply.send(r);
+            }
+            SimInput::Disconnect { slot } => {
+                for h in &mut self.holds {
+                    if h.is_some_and(|h| h.slot == slot) {
+                        *h = None;
+                    }
+                }
+            }
+            SimInput::Pause { reply } => {
+                self.paused = true;
+                let _ = reply.send(Ok(self.status()));
+            }
+            SimInput::Resume { reply } => {
+                self.paused = false;
+                let _ = reply.send(Ok(self.status()));
+            }
+            SimInput::Step { steps, reply } => {
+                let r = self.run_steps(steps);
+                let _ = reply.send(r);
+            }
+            SimInput::Replace {
+                world,
+                scene,
+                reply,
+            } => {
+                let count = world.containers().len();
+                self.world = *world;
+                self.scene = scene;
+                self.generation += 1;
+                self.paths = vec![None; count];
+                self.holds = vec![None; count];
+                self.encoder.force_full();
+                let info = SceneInfo {
+                    generation: self.generation,
+                    hello: HelloBody::new(
+                        &self.world,
+                        self.scene.clone(),
+                        self.config.rate,
+                        self.config.stream_rate,
+                    ),
+                    scene: self.scene.clone(),
+                };
+                self.scene_tx.send_replace(Arc::new(info));
+                let _ = reply.send(Ok(self.status()));
+            }
+            SimInput::State { reply } => {
+                let holders: Vec<_> = self.holds.iter().map(|h| h.map(|h| h.slot)).collect();
+                let until: Vec<_> = self
+                    .paths
+                    .iter()
+                    .map(|p| p.as_ref().map(Path::end_time))
+                    .collect();
+                let extra = state::Extra {
+                    paused: self.paused,
+                    generation: self.generation,
+                    holders: &holders,
+                    path_until: &until,
+                    steps_dropped: self.steps_dropped,
+                };
+                let _ = reply.send(Ok(state::snapshot(&self.world, extra)));
+            }
+        }
+    }
+
+    fn set_pose(&mut self, id: &str, pose: Pose, slot: Option<u16>) -> Result<(), SimError> {
+        let i = self.movable(id)?;
+        match (self.holds[i], slot) {
+            (Some(h), Some(s)) if h.slot == s => self.touch(s),
+            (Some(h), _) => {
+                return Err(SimError::Held {
+                    container: id.to_string(),
+                    by: h.slot,
+                });
+            }
+            (None, Some(s)) => {
+                self.touch(s);
+                return Err(SimError::NotHeld(id.to_string()));
+            }
+            (None, None) => {}
+        }
+        self.world
+            .set_pose(i, pose)
+            .map_err(|e| SimError::Invalid(e.to_string()))?;
+        self.paths[i] = None;
+        Ok(())
+    }
+
+    fn set_path(&mut self, id: &str, keys: &[(f64, Pose)]) -> Result<PathTimes, SimError> {
+        let i = self.movable(id)?;
+        if let Some(h) = self.holds[i] {
+            return Err(SimError::Held {
+                container: id.to_string(),
+                by: h.slot,
+            });
+        }
+        if keys.is_empty() || keys.len() > MAX_KEYFRAMES {
+            return Err(SimError::Invalid(format!(
+                "a path needs 1 to {MAX_KEYFRAMES} keyframes"
+            )));
+        }
+        let now = self.world.time();
+        let path = Path::new(now, self.world.containers()[i].pose(), keys);
+        let times = PathTimes {
+            start_time: now,
+            end_time: path.end_time(),
+        };
+        self.paths[i] = Some(path);
+        Ok(times)
+    }
+
+    fn set_source(
+        &mut self,
+        id: &str,
+        on: Option<bool>,
+        rate: Option<f64>,
+    ) -> Result<(), SimError> {
+        let i = self
+            .world
+            .source_index(id)
+            .ok_or_else(|| SimError::UnknownSource(id.to_string()))?;
+        let s = &self.world.sources()[i];
+        let (on, rate) = (on.unwrap_or(s.is_on()), rate.unwrap_or(s.rate_ml_per_s()));
+        self.world
+            .set_source(i, on, rate)
+            .map_err(|e| SimError::Invalid(e.to_string()))
+    }
+
+    fn grab(&mut self, id: &str, slot: u16) -> Result<(), SimError> {
+        let i = self.movable(id)?;
+        match self.holds[i] {
+            Some(h) if h.slot != slot => Err(SimError::Held {
+                container: id.to_string(),
+                by: h.slot,
+            }),
+            _ => {
+                self.holds[i] = Some(Hold {
+                    slot,
+                    last_heard: Instant::now(),
+                });
+                self.paths[i] = None;
+                Ok(())
+            }
+        }
+    }
+
+    fn run_steps(&mut self, steps: u64) -> Result<SimStatus, SimError> {
+        if !self.paused {
+            return Err(SimError::NotPaused);
+        }
+        if steps == 0 || steps > MAX_STEP_REQUEST {
+            return Err(SimError::Invalid(format!(
+                "steps: must be 1 to {MAX_STEP_REQUEST}"
+            )));
+        }
+        let frame_period = Duration::from_secs_f64(1.0 / f64::from(self.config.stream_rate));
+        let mut last_frame = Instant::now();
+        for k in 0..steps {
+            self.step_once();
+            // Viewers keep seeing progress during a long request.
+            if k % 256 == 255 && last_frame.elapsed() >= frame_period {
+                self.publish();
+                last_frame = Instant::now();
+            }
+        }
+        Ok(self.status())
+    }
+}

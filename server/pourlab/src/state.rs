@@ -1,0 +1,155 @@
+//! The serialisable `/api/state`: a snapshot of the world the sim thread builds on request.
+//! Owns the JSON counterparts of the model's state types; reads the world, never changes it.
+
+use liquid::{Ledger, World};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::wire::level_method_name;
+
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct StateJson {
+    /// Simulated time (s).
+    pub time: f64,
+    pub step: u64,
+    pub paused: bool,
+    /// Which scene: bumps on `PUT /api/scene` and `POST /api/sim/reset`.
+    pub generation: u64,
+    pub containers: Vec<ContainerState>,
+    pub sources: Vec<SourceState>,
+    pub particles_in_flight: usize,
+    pub ledger: LedgerJson,
+    pub report: ReportJson,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct PoseOut {
+    pub position: [f64; 3],
+    /// Unit quaternion `[x, y, z, w]`.
+    pub orientation: [f64; 4],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct ContainerState {
+    pub id: String,
+    pub movable: bool,
+    pub pose: PoseOut,
+    pub volume_ml: f64,
+    /// V_m: the most it holds at this pose before it pours.
+    pub max_volume_ml: f64,
+    /// The cavity's whole volume.
+    pub capacity_ml: f64,
+    /// World height of the liquid surface; null when empty.
+    pub surface_y: Option<f64>,
+    /// `exact` (clipping the cavity) or `table` (look-up table within the error budget).
+    pub level_method: String,
+    pub level_error_mm: f64,
+    /// The controller slot holding it, if grabbed.
+    pub holder: Option<u16>,
+    /// Simulated time at which its keyframe path ends, if one is running.
+    pub path_until: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct SourceState {
+    pub id: String,
+    pub on: bool,
+    pub rate_ml_per_s: f64,
+}
+
+/// initial + emitted = in containers + in flight + spilled (mL); drift is the rounding.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct LedgerJson {
+    pub initial_ml: f64,
+    pub emitted_ml: f64,
+    pub in_containers_ml: f64,
+    pub in_flight_ml: f64,
+    pub spilled_ml: f64,
+    pub drift_ml: f64,
+    /// Whether the drift is at rounding level.
+    pub balanced: bool,
+}
+
+impl From<Ledger> for LedgerJson {
+    fn from(l: Ledger) -> LedgerJson {
+        LedgerJson {
+            initial_ml: l.initial_ml,
+            emitted_ml: l.emitted_ml,
+            in_containers_ml: l.in_containers_ml,
+            in_flight_ml: l.in_flight_ml,
+            spilled_ml: l.spilled_ml,
+            drift_ml: l.drift_ml,
+            balanced: l.balances(),
+        }
+    }
+}
+
+/// What the model and the loop had to hold back.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct ReportJson {
+    /// Particles not emitted because the world's particle limit was reached.
+    pub emissions_deferred: u64,
+    /// Particles deflected off an outer wall.
+    pub deflections: u64,
+    /// Steps skipped by the bounded catch-up since start.
+    pub steps_dropped: u64,
+}
+
+/// What the sim thread knows beyond the world.
+pub struct Extra<'a> {
+    pub paused: bool,
+    pub generation: u64,
+    pub holders: &'a [Option<u16>],
+    pub path_until: &'a [Option<f64>],
+    pub steps_dropped: u64,
+}
+
+pub fn snapshot(world: &World, extra: Extra<'_>) -> StateJson {
+    let report = world.report();
+    StateJson {
+        time: world.time(),
+        step: world.step_count(),
+        paused: extra.paused,
+        generation: extra.generation,
+        containers: world
+            .containers()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let pose = c.pose();
+                ContainerState {
+                    id: c.id().to_string(),
+                    movable: c.movable(),
+                    pose: PoseOut {
+                        position: pose.position.to_array(),
+                        orientation: pose.orientation.to_array(),
+                    },
+                    volume_ml: c.volume_ml(),
+                    max_volume_ml: c.max_volume_ml(),
+                    capacity_ml: c.capacity_ml(),
+                    surface_y: c.surface_y(),
+                    level_method: level_method_name(c.level_method()).to_string(),
+                    level_error_mm: c.level_error_m() * 1e3,
+                    holder: extra.holders.get(i).copied().flatten(),
+                    path_until: extra.path_until.get(i).copied().flatten(),
+                }
+            })
+            .collect(),
+        sources: world
+            .sources()
+            .iter()
+            .map(|s| SourceState {
+                id: s.id().to_string(),
+                on: s.is_on(),
+                rate_ml_per_s: s.rate_ml_per_s(),
+            })
+            .collect(),
+        particles_in_flight: world.particles().len(),
+        ledger: world.ledger().into(),
+        report: ReportJson {
+            emissions_deferred: report.emissions_deferred,
+            deflections: report.deflections,
+            steps_dropped: extra.steps_dropped,
+        },
+    }
+}

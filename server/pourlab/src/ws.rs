@@ -1,0 +1,434 @@
+//! The WebSocket endpoint `/ws` (docs/wire.md): per client, a writer that forwards the
+//! sim's latest frames (merging the few it missed, or asking for a full frame when it fell too
+//! far behind) and a reader that turns controller messages into `SimInput`s. Owns the client
+//! limits. A slow client only slows its own writer: the sim never waits for a socket.
+
+use std::time::{Duration, Instant};
+
+use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
+use axum::extract::{Query, State};
+use axum::response::Response;
+use futures_util::{SinkExt, StreamExt};
+use serde::Deserialize;
+use std::sync::atomic::Ordering::Relaxed;
+use tokio::sync::mpsc;
+
+use crate::app::AppState;
+use crate::auth::token_matches;
+use crate::errors::ApiError;
+use crate::sim::{SimError, SimInput};
+use crate::wire::merge;
+
+/// A send that takes longer than this means the client has stopped reading: drop it.
+const SEND_TIMEOUT: Duration = Duration::from_secs(10);
+/// What the transport accepts before our own limit gives a close with a reason.
+const TRANSPORT_MAX_MESSAGE: usize = 1 << 20;
+const CLOSE_POLICY: u16 = 1008;
+const CLOSE_TOO_BIG: u16 = 1009;
+const CLOSE_GOING_AWAY: u16 = 1001;
+
+#[derive(Debug, Deserialize)]
+pub struct WsQuery {
+    token: Option<String>,
+}
+
+/// Upgrades to the wire protocol. Observers need nothing; `?token=` makes a controller.
+#[utoipa::path(get, path = "/ws", tag = "ws",
+    params(("token" = Option<String>, Query, description = "the control token: makes this client a controller")),
+    responses((status = 101, description = "switching to the WebSocket protocol of docs/wire.md"),
+        (status = 401, body = crate::errors::ErrorBody)))]
+pub async fn ws_upgrade(
+    State(state): State<AppState>,
+    Query(query): Query<WsQuery>,
+    upgrade: WebSocketUpgrade,
+) -> Result<Response, ApiError> {
+    let controller = match (state.token(), query.token) {
+        (None, _) => true,
+        (Some(_), None) => false,
+        (Some(expected), Some(given)) if token_matches(expected, &given) => true,
+        (Some(_), Some(_)) => return Err(ApiError::Unauthorized),
+    };
+    let upgrade = upgrade
+        .max_message_size(TRANSPORT_MAX_MESSAGE)
+        .max_frame_size(TRANSPORT_MAX_MESSAGE);
+    Ok(upgrade.on_upgrade(move |socket| client(socket, state, controller)))
+}
+
+fn close(code: u16, reason: &str) -> Message {
+    Message::Close(Some(CloseFrame {
+        code,
+        reason: Utf8Bytes::from(reason),
+    }))
+}
+
+/// Counts a client in and out of the gauge, and frees its controller slot.
+struct Seat {
+    state: AppState,
+    slot: Option<u16>,
+}
+
+impl Drop for Seat {
+    fn drop(&mut self) {
+        self.state.metrics.clients.fetch_sub(1, Relaxed);
+        if let Some(slot) = self.slot {
+            self.state.metrics.controllers.fetch_sub(1, Relaxed);
+            // If the queue is full the grab lapses on its own after its timeout.
+            let _ = self.state.sim.send(SimInput::Disconnect { slot });
+            self.state.slots.lock().expect("slots poisoned")[usize::from(slot)] = false;
+        }
+    }
+}
+
+fn take_slot(state: &AppState) -> Option<u16> {
+    let mut slots = state.slots.lock().expect("slots poisoned");
+    let free = slots.iter().position(|taken| !taken)?;
+    slots[free] = true;
+    Some(free as u16)
+}
+
+async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
+    state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+    let _ = tokio::time::timeout(SEND_TIMEOUT, socket.send(close(CLOSE_POLICY, reason))).await;
+}
+
+async fn client(socket: WebSocket, state: AppState, controller: bool) {
+    let count = state.metrics.clients.fetch_add(1, Relaxed) + 1;
+    let mut seat = Seat {
+        state: state.clone(),
+        slot: None,
+    };
+    let max = state.limits.max_clients;
+    if count > max as u64 {
+        return refuse(socket, &state, &format!("server full: {max} clients")).await;
+    }
+    if controller {
+        match take_slot(&state) {
+            Some(slot) => {
+                seat.slot = Some(slot);
+                state.metrics.controllers.fetch_add(1, Relaxed);
+            }
+            None => return refuse(socket, &state, "no controller slot free").await,
+        }
+    }
+    let (sink, stream) = socket.split();
+    // The reader's replies and closes go through the writer, which owns the sink.
+    let (replies, replies_rx) = mpsc::channel(16);
+    let mut writer = tokio::spawn(write(sink, state.clone(), seat.slot, replies_rx));
+    tokio::select! {
+        _ = read(stream, &state, seat.slot, replies) => {
+            // Let the writer send a final close, then stop it.
+            let _ = tokio::time::timeout(Duration::from_secs(1), &mut writer).await;
+        }
+        _ = &mut writer => {}
+    }
+    writer.abort();
+    drop(seat);
+}
+
+type Sink = futures_util::stream::SplitSink<WebSocket, Message>;
+
+/// Sends with a timeout and counts the bytes; false when the client is gone or stuck.
+async fn send(sink: &mut Sink, state: &AppState, message: Message) -> bool {
+    let len = match &message {
+        Message::Binary(b) => b.len(),
+        Message::Text(t) => t.len(),
+        _ => 0,
+    };
+    match tokio::time::timeout(SEND_TIMEOUT, sink.send(message)).await {
+        Ok(Ok(())) => {
+            state.metrics.bytes_out_total.fetch_add(len as u64, Relaxed);
+            true
+        }
+        Ok(Err(_)) => false,
+        Err(_) => {
+            state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+            false
+        }
+    }
+}
+
+/// Where this client is in the frame stream.
+struct Cursor {
+    generation: u64,
+    seq: u64,
+    need_full: bool,
+}
+
+async fn write(
+    mut sink: Sink,
+    state: AppState,
+    slot: Option<u16>,
+    mut replies: mpsc::Receiver<Message>,
+) {
+    let mut frames = state.sim.frames.clone();
+    let mut shutdown = state.shutdown.clone();
+    let mut at = Cursor {
+        generation: 0,
+        seq: 0,
+        need_full: true,
+    };
+    frames.mark_changed();
+    loop {
+        tokio::select! {
+            biased;
+            _ = stopped(&mut shutdown) => {
+                send(&mut sink, &state, close(CLOSE_GOING_AWAY, "server shutting down")).await;
+                return;
+            }
+            reply = replies.recv() => {
+                let Some(message) = reply else { return };
+                let last = matches!(message, Message::Close(_));
+                if !send(&mut sink, &state, message).await || last {
+                    return;
+                }
+            }
+            changed = frames.changed() => {
+                if changed.is_err() {
+                    return;
+                }
+                let frame = frames.borrow_and_update().clone();
+                for message in next_messages(&state, slot, &mut at, &frame) {
+                    if !send(&mut sink, &state, message).await {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+}
+
+async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
+    let _ = shutdown.wait_for(|stop| *stop).await;
+}
+
+/// What to send for the latest frame: a hello on a new scene, then the frame itself, the
+/// frames missed merged into one, or (when they are gone) a full frame once one is made.
+fn next_messages(
+    state: &AppState,
+    slot: Option<u16>,
+    at: &mut Cursor,
+    frame: &std::sync::Arc<crate::wire::Frame>,
+) -> Vec<Message> {
+    let metrics = &state.metrics;
+    let mut out = Vec::new();
+    if frame.generation > at.generation {
+        let info = state.sim.scene.borrow().clone();
+        out.push(Message::Text(Utf8Bytes::from(info.hello.to_json(slot))));
+        *at = Cursor {
+            generation: info.generation,
+            seq: 0,
+            need_full: true,
+        };
+    }
+    if frame.generation != at.generation {
+        return out;
+    }
+    if at.need_full {
+        match &frame.full {
+            Some(full) => {
+                out.push(Message::Binary(full.clone()));
+                metrics.frames_resync_total.fetch_add(1, Relaxed);
+                at.need_full = false;
+            }
+            None => state.sim.want_full.store(true, Relaxed),
+        }
+    } else if frame.seq == at.seq + 1 {
+        out.push(Message::Binary(frame.message.clone()));
+    } else {
+        match state.sim.frames_after(at.seq, frame.seq) {
+            Some(missed)
+                if missed.first().is_some_and(|f| f.seq == at.seq + 1)
+                    && missed.last().is_some_and(|f| f.seq == frame.seq)
+                    && missed.iter().all(|f| f.generation == at.generation) =>
+            {
+                let from = missed.iter().rposition(|f| f.resync).unwrap_or(0);
+                metrics
+                    .frames_dropped_total
+                    .fetch_add(missed.len() as u64 - 1, Relaxed);
+                out.push(Message::Binary(merge(&missed[from..])));
+            }
+            _ => {
+                at.need_full = true;
+                state.sim.want_full.store(true, Relaxed);
+            }
+        }
+    }
+    if !at.need_full {
+        at.seq = frame.seq;
+        metrics.frames_sent_total.fetch_add(1, Relaxed);
+    }
+    out
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+enum ClientMessage {
+    Grab {
+        container: String,
+    },
+    Pose {
+        container: String,
+        position: [f64; 3],
+        orientation: [f64; 4],
+    },
+    Release {
+        container: String,
+    },
+    Source {
+        source: String,
+        on: Option<bool>,
+        rate_ml_per_s: Option<f64>,
+    },
+}
+
+type Stream = futures_util::stream::SplitStream<WebSocket>;
+
+async fn read(
+    mut stream: Stream,
+    state: &AppState,
+    slot: Option<u16>,
+    replies: mpsc::Sender<Message>,
+) {
+    let limits = state.limits;
+    let mut window = Instant::now();
+    let mut in_window = 0u32;
+    while let Some(Ok(message)) = stream.next().await {
+        let now = Instant::now();
+        if now - window >= Duration::from_secs(1) {
+            window = now;
+            in_window = 0;
+        }
+        in_window += 1;
+        if in_window > limits.max_messages_per_s {
+            state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+            let reason = format!(
+                "more than {} messages per second",
+                limits.max_messages_per_s
+            );
+            let _ = replies.send(close(CLOSE_POLICY, &reason)).await;
+            return;
+        }
+        let size = match &message {
+            Message::Text(t) => t.len(),
+            Message::Binary(b) => b.len(),
+            _ => 0,
+        };
+        if size > limits.max_message_bytes {
+            state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+            let reason = format!("message over {} bytes", limits.max_message_bytes);
+            let _ = replies.send(close(CLOSE_TOO_BIG, &reason)).await;
+            return;
+        }
+        let text = match message {
+            Message::Text(t) => t,
+            Message::Binary(_) => {
+                if replies
+                    .send(error_json("malformed_json", "send JSON text, not binary"))
+                    .await
+                    .is_err()
+                {
+                    return;
+                }
+                continue;
+            }
+            Message::Close(_) => return,
+            Message::Ping(_) | Message::Pong(_) => continue,
+        };
+        if let Some(reply) = command(state, slot, &text).await
+            && replies.send(reply).await.is_err()
+        {
+            return;
+        }
+    }
+}
+
+fn error_json(kind: &str, message: &str) -> Message {
+    let body = serde_json::json!({"type": "error", "error": kind, "message": message});
+    Message::Text(Utf8Bytes::from(body.to_string()))
+}
+
+fn sim_error(e: SimError) -> Message {
+    let (kind, message) = ApiError::from(e).kind_and_message();
+    error_json(kind, &message)
+}
+
+/// Carries out one controller message; `Some` is the error to send back.
+async fn command(state: &AppState, slot: Option<u16>, text: &str) -> Option<Message> {
+    let Some(slot) = slot else {
+        return Some(error_json(
+            "unauthorized",
+            "observers cannot send commands: connect with ?token=",
+        ));
+    };
+    let message: ClientMessage = match crate::scene_json::from_json(text.as_bytes()) {
+        Ok(m) => m,
+        Err(crate::scene_json::ParseError::Syntax(m)) => {
+            return Some(error_json("malformed_json", &m));
+        }
+        Err(crate::scene_json::ParseError::Invalid(m)) => return Some(error_json("invalid", &m)),
+    };
+    let sim = &state.sim;
+    let result = match message {
+        ClientMessage::Grab { container } => {
+            sim.ask(|reply| SimInput::Grab {
+                container,
+                slot,
+                reply,
+            })
+            .await
+        }
+        ClientMessage::Release { container } => {
+            sim.ask(|reply| SimInput::Release {
+                container,
+                slot,
+                reply,
+            })
+            .await
+        }
+        ClientMessage::Pose {
+            container,
+            position,
+            orientation,
+        } => {
+            let pose = crate::scene_json::PoseJson {
+                position,
+                orientation: Some(orientation),
+                tilt_deg: None,
+            }
+            .to_pose("pose");
+            match pose {
+                Ok(pose) => {
+                    sim.ask(|reply| SimInput::SetPose {
+                        container,
+                        pose,
+                        slot: Some(slot),
+                        reply,
+                    })
+                    .await
+                }
+                Err(m) => return Some(error_json("invalid", &m)),
+            }
+        }
+        ClientMessage::Source {
+            source,
+            on,
+            rate_ml_per_s,
+        } => {
+            if rate_ml_per_s.is_some_and(|r| !(r.is_finite() && r >= 0.0)) {
+                return Some(error_json(
+                    "invalid",
+                    "rate_ml_per_s: must be finite and ≥ 0",
+                ));
+            }
+            sim.ask(|reply| SimInput::SetSource {
+                source,
+                on,
+                rate_ml_per_s,
+                slot: Some(slot),
+                reply,
+            })
+            .await
+        }
+    };
+    result.err().map(sim_error)
+}
