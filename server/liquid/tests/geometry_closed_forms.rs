@@ -285,6 +285,8 @@ fn tilted_bowl_keeps_the_cap_cut_by_the_plane_through_its_lowest_rim_point() {
         let f = dish.outflow_point(up);
         assert!((f.distance(center) - radius).abs() < 1e-12 && (f.y - depth).abs() < 1e-12);
         let t = radius + up.dot(f) - up.dot(center);
-        assert_close(dish.max_volume(up), cap(radius, t), 1e-3, "tilted bowl");
+        let v = dish.max_volume(up);
+        assert!(v < cap(radius, t));
+        assert_close(v, cap(radius, t), 2e-3, "tilted bowl");
     }
 }

@@ -9,19 +9,20 @@
 
 use glam::DVec3;
 
+use super::mesh::Extent;
 use super::{Cavity, SegmentEntry};
 
 impl Cavity {
     /// Exact volume of the cavity where `up · x <= h` (eq. 2.4). Non-finite input gives 0 (or
     /// the full volume for `h = +∞`).
     pub fn volume_below(&self, up: DVec3, h: f64) -> f64 {
-        let (lo, hi) = self.height_range(up);
-        if !up.is_finite() || h.is_nan() || h <= lo {
+        let extent = self.extent(up);
+        if !up.is_finite() || h.is_nan() || h <= extent.lo {
             0.0
-        } else if h >= hi {
+        } else if h >= extent.hi {
             self.volume
         } else {
-            self.clip_measure(up, h).0
+            self.clip_measure(up, h, &extent).0
         }
     }
 
@@ -31,18 +32,24 @@ impl Cavity {
         if !up.is_finite() || !h.is_finite() || up.length_squared() == 0.0 {
             return 0.0;
         }
-        self.clip_measure(up, h).1
+        self.clip_measure(up, h, &self.extent(up)).1
     }
 
     /// Volume below and section area at `up · x = h`, in one pass over the faces.
-    pub(super) fn clip_measure(&self, up: DVec3, h: f64) -> (f64, f64) {
-        // Apex on the plane near the middle of the cavity keeps the tetrahedra small.
-        let q = self.centroid + (h - up.dot(self.centroid)) / up.length_squared() * up;
+    ///
+    /// Works relative to the lowest vertex, with the apex straight above it on the plane: a
+    /// small volume then comes out to full relative precision, because neither the plane's
+    /// height nor the apex is rounded at the scale of the container's coordinates.
+    pub(super) fn clip_measure(&self, up: DVec3, h: f64, extent: &Extent) -> (f64, f64) {
+        let origin = extent.lowest;
+        let rise = h - extent.lo;
+        let apex = rise / up.length_squared() * up;
         let mut volume = 0.0;
         let mut twice_area = 0.0;
         for tri in &self.triangles {
-            let d = tri.map(|i| up.dot(self.vertices[i as usize]) - h);
-            let p = tri.map(|i| self.vertices[i as usize] - q);
+            let r = tri.map(|i| self.vertices[i as usize] - origin);
+            let d = r.map(|x| up.dot(x) - rise);
+            let p = r.map(|x| x - apex);
             let inside = d.map(|x| x <= 0.0);
             if inside == [true; 3] {
                 volume += p[0].dot(p[1].cross(p[2]));

@@ -20,7 +20,8 @@ impl Cavity {
     /// as 0). Newton on V(h) - v with the section area as derivative, safeguarded by bisection
     /// on the bracket `[hmin, hmax]` (Numerical Recipes' `rtsafe`), so it cannot diverge.
     pub fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
-        let (lo, hi) = self.height_range(up);
+        let extent = self.extent(up);
+        let (lo, hi) = (extent.lo, extent.hi);
         let v = if v.is_nan() { 0.0 } else { v.min(self.volume) };
         if !(hi > lo) || v <= 0.0 {
             return lo;
@@ -32,7 +33,7 @@ impl Cavity {
         let (mut a, mut b) = (lo, hi);
         let mut h = lo + (hi - lo) * (v / self.volume);
         let (mut step, mut last_step) = (hi - lo, hi - lo);
-        let (volume, mut slope) = self.clip_measure(up, h);
+        let (volume, mut slope) = self.clip_measure(up, h, &extent);
         let mut f = volume - v;
         for _ in 0..MAX_ITERATIONS {
             if f == 0.0 {
@@ -58,7 +59,7 @@ impl Cavity {
                 return h.clamp(lo, hi);
             }
             (f, slope) = {
-                let (volume, area) = self.clip_measure(up, h);
+                let (volume, area) = self.clip_measure(up, h, &extent);
                 (volume - v, area)
             };
         }

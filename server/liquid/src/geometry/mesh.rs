@@ -148,16 +148,43 @@ impl Cavity {
     /// Min and max of `up · v` over the vertices. `up` is a unit vector in the local frame.
     /// A non-finite `up` gives `(0, 0)`.
     pub fn height_range(&self, up: DVec3) -> (f64, f64) {
-        if !up.is_finite() {
-            return (0.0, 0.0);
-        }
-        self.vertices
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                let h = up.dot(*v);
-                (lo.min(h), hi.max(h))
-            })
+        let extent = self.extent(up);
+        (extent.lo, extent.hi)
     }
+
+    /// The height range along `up` and the lowest vertex, which the clipper uses as its origin.
+    pub(super) fn extent(&self, up: DVec3) -> Extent {
+        if !up.is_finite() {
+            return Extent {
+                lo: 0.0,
+                hi: 0.0,
+                lowest: self.vertices[0],
+            };
+        }
+        let mut extent = Extent {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+            lowest: self.vertices[0],
+        };
+        for v in &self.vertices {
+            let h = up.dot(*v);
+            if h < extent.lo {
+                extent.lo = h;
+                extent.lowest = *v;
+            }
+            extent.hi = extent.hi.max(h);
+        }
+        extent
+    }
+}
+
+/// Heights of a cavity along one `up`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Extent {
+    pub lo: f64,
+    pub hi: f64,
+    /// A vertex at height `lo`.
+    pub lowest: DVec3,
 }
 
 fn bounds(vertices: &[DVec3]) -> (DVec3, DVec3) {

@@ -136,7 +136,8 @@ impl Table {
                     2.0 * f64::from(col) / last - 1.0,
                     2.0 * f64::from(row) / last - 1.0,
                 );
-                let (lo, hi) = cavity.height_range(up);
+                let extent = cavity.extent(up);
+                let (lo, hi) = (extent.lo, extent.hi);
                 table.hmin.push(lo);
                 table.hmax.push(hi);
                 table.volume.push(0.0);
@@ -144,7 +145,7 @@ impl Table {
                     let h = lo + (hi - lo) * f64::from(j) / f64::from(levels - 1);
                     table
                         .volume
-                        .push(cavity.clip_measure(up, h).0.clamp(0.0, table.full));
+                        .push(cavity.clip_measure(up, h, &extent).0.clamp(0.0, table.full));
                 }
                 table.volume.push(table.full);
                 // Rounding may make a row dip by an ulp; interpolation relies on monotone rows.
