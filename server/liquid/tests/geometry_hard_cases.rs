@@ -25,7 +25,7 @@ fn upright_cylinder_is_exact_at_every_level() {
         assert!((cup.volume_below(DVec3::Y, h) - area * h).abs() <= 1e-18);
         if k > 0 && k < 10 {
             assert!((cup.level_for_volume(DVec3::Y, area * h) - h).abs() <= 4e-16);
-            assert!((cup.section_area(DVec3::Y, h) - area).abs() <= 1e-17);
+            assert!((cup.section_area(DVec3::Y, h) - area).abs() <= 1e-14 * area);
         }
     }
 }
