@@ -13,8 +13,8 @@ use super::mesh::Extent;
 use super::{Cavity, SegmentEntry};
 
 impl Cavity {
-    /// Exact volume of the cavity where `up · x <= h` (eq. 2.4). Non-finite input gives 0 (or
-    /// the full volume for `h = +∞`).
+    /// Exact volume of the cavity where `up · x <= h` (eq. 2.4), clamped to `[0, volume]`
+    /// against rounding. Non-finite input gives 0 (or the full volume for `h = +∞`).
     pub fn volume_below(&self, up: DVec3, h: f64) -> f64 {
         let extent = self.extent(up);
         if !up.is_finite() || h.is_nan() || h <= extent.lo {
@@ -22,7 +22,7 @@ impl Cavity {
         } else if h >= extent.hi {
             self.volume
         } else {
-            self.clip_measure(up, h, &extent).0
+            self.clip_measure(up, h, &extent).0.clamp(0.0, self.volume)
         }
     }
 
