@@ -1,1 +1,180 @@
-//! End-to-end tests of the running `pourlab` binary live in `tests/tests/`.
+//! Helpers for end-to-end tests of the real `pourlab` binary (the tests are in `tests/`):
+//! start it on a free port and read the address and token from its start-up line, a small
+//! HTTP client, and an independent decoder of the wire format of `docs/wire.md`.
+//!
+//! The binary is built with `cargo build -p pourlab` (same profile as the tests) the first
+//! time a test asks for it: cargo gives no `CARGO_BIN_EXE_` for another package's binary.
+
+pub mod http;
+pub mod wire;
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+/// The `pourlab` executable, built once per test binary.
+pub fn binary() -> PathBuf {
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            // target/<profile>/deps/<test> → target/<profile>/pourlab
+            let exe = std::env::current_exe().expect("test executable path");
+            let profile_dir = exe
+                .parent()
+                .and_then(|d| d.parent())
+                .expect("target/<profile>");
+            let release = profile_dir.file_name().is_some_and(|n| n == "release");
+            let mut cargo = Command::new(env!("CARGO"));
+            cargo.args(["build", "-q", "-p", "pourlab", "--bin", "pourlab"]);
+            if release {
+                cargo.arg("--release");
+            }
+            let status = cargo.status().expect("running cargo build");
+            assert!(status.success(), "cargo build -p pourlab failed");
+            profile_dir.join("pourlab")
+        })
+        .clone()
+}
+
+/// A running server, killed on drop if the test did not stop it.
+pub struct Pourlab {
+    child: Child,
+    /// `http://127.0.0.1:PORT`
+    pub base: String,
+    pub token: Option<String>,
+    pub stderr: PathBuf,
+}
+
+impl Pourlab {
+    /// `pourlab serve --bind 127.0.0.1:0 ARGS...`; waits for the start-up line.
+    pub fn start(args: &[&str]) -> Pourlab {
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let stderr =
+            std::env::temp_dir().join(format!("pourlab-e2e-{}-{n}.log", std::process::id()));
+        let mut child = Command::new(binary())
+            .args([
+                "serve",
+                "--bind",
+                "127.0.0.1:0",
+                "--web",
+                "/nonexistent-web-dir",
+            ])
+            .args(args)
+            .env("RUST_LOG", "info")
+            .env_remove("POURLAB_TOKEN")
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(&stderr).expect("log file"))
+            .spawn()
+            .expect("starting pourlab");
+        let stdout = child.stdout.take().expect("stdout");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = BufReader::new(stdout).read_line(&mut line);
+            let _ = tx.send(line);
+        });
+        let line = rx.recv_timeout(Duration::from_secs(30)).unwrap_or_default();
+        if !line.starts_with("Pourlab is running: observe http://") {
+            let _ = child.kill();
+            let log = std::fs::read_to_string(&stderr).unwrap_or_default();
+            panic!("no start-up line (got {line:?}); stderr:\n{log}");
+        }
+        let base = line
+            .split_whitespace()
+            .nth(4)
+            .expect("observe URL")
+            .trim_end_matches('/')
+            .to_string();
+        let token = line.split("?token=").nth(1).map(|t| t.trim().to_string());
+        Pourlab {
+            child,
+            base,
+            token,
+            stderr,
+        }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    pub fn ws_url(&self, token: Option<&str>) -> String {
+        let base = self.base.replacen("http://", "ws://", 1);
+        match token {
+            Some(t) => format!("{base}/ws?token={t}"),
+            None => format!("{base}/ws"),
+        }
+    }
+
+    pub async fn get(&self, path: &str) -> http::Response {
+        http::request(&self.base, "GET", path, None, None).await
+    }
+
+    /// A request with the control token.
+    pub async fn send(&self, method: &str, path: &str, body: Option<&str>) -> http::Response {
+        http::request(&self.base, method, path, self.token.as_deref(), body).await
+    }
+
+    /// A request without a token.
+    pub async fn send_anonymous(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&str>,
+    ) -> http::Response {
+        http::request(&self.base, method, path, None, body).await
+    }
+
+    pub async fn state(&self) -> serde_json::Value {
+        let r = self.get("/api/state").await;
+        assert_eq!(r.status, 200, "{}", r.body);
+        r.json()
+    }
+
+    /// Sends SIGTERM and waits up to `within` for the exit.
+    pub fn terminate(mut self, within: Duration) -> Option<ExitStatus> {
+        let status = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        assert!(status.is_ok_and(|s| s.success()), "kill -TERM failed");
+        let deadline = Instant::now() + within;
+        while Instant::now() < deadline {
+            if let Some(status) = self.child.try_wait().expect("waiting for pourlab") {
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    }
+
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+}
+
+impl Drop for Pourlab {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        let _ = std::fs::remove_file(&self.stderr);
+    }
+}
+
+/// Runs the binary with arguments and returns (exit code, stdout, stderr).
+pub fn run_binary(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(binary())
+        .args(args)
+        .output()
+        .expect("running pourlab");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

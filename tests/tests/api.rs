@@ -1,0 +1,279 @@
+//! The HTTP API of the real binary: scenes, poses, paths, taps and the clock.
+
+use pourlab_e2e::Pourlab;
+use serde_json::{Value, json};
+
+fn container<'a>(state: &'a Value, id: &str) -> &'a Value {
+    state["containers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no container {id} in {state}"))
+}
+
+fn position(state: &Value, id: &str) -> [f64; 3] {
+    let p = &container(state, id)["pose"]["position"];
+    [0, 1, 2].map(|i| p[i].as_f64().unwrap())
+}
+
+async fn pause(server: &Pourlab) {
+    let r = server.send("POST", "/api/sim/pause", None).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+}
+
+async fn step(server: &Pourlab, n: u64) -> Value {
+    let r = server
+        .send(
+            "POST",
+            "/api/sim/step",
+            Some(&json!({"steps": n}).to_string()),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    r.json()
+}
+
+#[tokio::test]
+async fn scene_round_trip_replaces_the_world() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let original = server.get("/api/scene").await.json();
+    assert_eq!(original["containers"][1]["id"], "cup");
+    let mut scene = original.clone();
+    scene["containers"][1]["id"] = json!("mug");
+    scene["containers"][1]["volume_ml"] = json!(123.0);
+    scene["sources"][0]["on"] = json!(false);
+    let put = server
+        .send("PUT", "/api/scene", Some(&scene.to_string()))
+        .await;
+    assert_eq!(put.status, 200, "{}", put.body);
+    assert_eq!(server.get("/api/scene").await.json(), scene);
+    let state = server.state().await;
+    assert_eq!(state["generation"], 2);
+    let mug = container(&state, "mug");
+    assert!(
+        (mug["volume_ml"].as_f64().unwrap() - 123.0).abs() < 1e-9,
+        "{mug}"
+    );
+    assert!(
+        state["containers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|c| c["id"] != "cup")
+    );
+}
+
+#[tokio::test]
+async fn a_pose_over_http_changes_the_state() {
+    let server = Pourlab::start(&[]);
+    let body = json!({"position": [0.2, 0.05, 0.01], "tilt_deg": {"theta": 30}});
+    let r = server
+        .send("PUT", "/api/containers/cup/pose", Some(&body.to_string()))
+        .await;
+    assert_eq!(r.status, 204, "{}", r.body);
+    pause(&server).await;
+    step(&server, 1).await;
+    let state = server.state().await;
+    assert_eq!(position(&state, "cup"), [0.2, 0.05, 0.01]);
+    // θ = 30° about z: the quaternion's z is sin(15°).
+    let q = &container(&state, "cup")["pose"]["orientation"];
+    assert!(
+        (q[2].as_f64().unwrap() - 15f64.to_radians().sin()).abs() < 1e-9,
+        "{q}"
+    );
+}
+
+#[tokio::test]
+async fn a_path_moves_the_container_through_its_keyframes() {
+    let server = Pourlab::start(&["--scene", "pour"]);
+    pause(&server).await;
+    let start = position(&server.state().await, "jug");
+    let path = json!({"keyframes": [
+        {"t": 0.5, "position": [0.3, 0.2, 0.0]},
+        {"t": 1.0, "position": [0.3, 0.2, 0.1], "tilt_deg": {"theta": 90}}
+    ]});
+    let r = server
+        .send("POST", "/api/containers/jug/path", Some(&path.to_string()))
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let times = r.json();
+    assert!(
+        (times["end_time"].as_f64().unwrap() - times["start_time"].as_f64().unwrap() - 1.0).abs()
+            < 1e-9
+    );
+
+    step(&server, 250).await;
+    let mid = server.state().await;
+    let p = position(&mid, "jug");
+    assert!(
+        p != start && p[0] > start[0] && p[0] < 0.3,
+        "between start and first key: {p:?}"
+    );
+    assert!(container(&mid, "jug")["path_until"].is_number());
+
+    step(&server, 250).await;
+    let at_first = position(&server.state().await, "jug");
+    for (a, b) in at_first.iter().zip([0.3, 0.2, 0.0]) {
+        assert!((a - b).abs() < 1e-9, "at the first keyframe: {at_first:?}");
+    }
+    step(&server, 600).await;
+    let end = server.state().await;
+    let jug = container(&end, "jug");
+    assert!(jug["path_until"].is_null(), "the path ended: {jug}");
+    for (a, b) in position(&end, "jug").iter().zip([0.3, 0.2, 0.1]) {
+        assert!((a - b).abs() < 1e-9);
+    }
+    assert!(
+        (jug["pose"]["orientation"][2].as_f64().unwrap() - 45f64.to_radians().sin()).abs() < 1e-9
+    );
+}
+
+#[tokio::test]
+async fn deleting_a_path_stops_the_container_where_it_is() {
+    let server = Pourlab::start(&["--scene", "pour"]);
+    pause(&server).await;
+    let path = json!({"keyframes": [{"t": 1.0, "position": [0.3, 0.2, 0.0]}]});
+    assert_eq!(
+        server
+            .send("POST", "/api/containers/jug/path", Some(&path.to_string()))
+            .await
+            .status,
+        200
+    );
+    step(&server, 100).await;
+    assert_eq!(
+        server
+            .send("DELETE", "/api/containers/jug/path", None)
+            .await
+            .status,
+        204
+    );
+    let stopped = position(&server.state().await, "jug");
+    step(&server, 500).await;
+    assert_eq!(position(&server.state().await, "jug"), stopped);
+}
+
+/// The server runs exactly the model: a paused world stepped N times matches `liquid` run
+/// in-process on the same scene, bit for bit.
+#[tokio::test]
+async fn a_paused_world_steps_to_the_models_result() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    pause(&server).await;
+    assert_eq!(
+        server.send("POST", "/api/sim/reset", None).await.status,
+        200
+    );
+    let status = step(&server, 1500).await;
+    assert_eq!(status["step"], 1500);
+    let state = server.state().await;
+
+    let scene = server.get("/api/scene").await.body;
+    let (_, scene) = pourlab::scene_json::parse_scene(scene.as_bytes()).unwrap();
+    let mut world = liquid::World::new(&scene).unwrap();
+    for _ in 0..1500 {
+        world.step();
+    }
+    let ledger = world.ledger();
+    assert_eq!(
+        state["ledger"]["emitted_ml"].as_f64().unwrap(),
+        ledger.emitted_ml
+    );
+    assert_eq!(
+        state["ledger"]["in_containers_ml"].as_f64().unwrap(),
+        ledger.in_containers_ml
+    );
+    assert_eq!(
+        state["particles_in_flight"].as_u64().unwrap() as usize,
+        world.particles().len()
+    );
+    for (json, c) in state["containers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(world.containers())
+    {
+        assert_eq!(
+            json["volume_ml"].as_f64().unwrap(),
+            c.volume_ml(),
+            "{}",
+            c.id()
+        );
+    }
+    assert!(ledger.emitted_ml > 10.0, "the tap ran: {ledger:?}");
+
+    // And again from a reset: the same numbers.
+    assert_eq!(
+        server.send("POST", "/api/sim/reset", None).await.status,
+        200
+    );
+    step(&server, 1500).await;
+    let again = server.state().await;
+    assert_eq!(again["ledger"], state["ledger"]);
+    assert_eq!(again["containers"], state["containers"]);
+}
+
+#[tokio::test]
+async fn a_tap_can_be_turned_off_and_emits_no_more() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    pause(&server).await;
+    let r = server
+        .send("PUT", "/api/sources/tap", Some(r#"{"on": false}"#))
+        .await;
+    assert_eq!(r.status, 204, "{}", r.body);
+    let before = server.state().await["ledger"]["emitted_ml"].clone();
+    step(&server, 500).await;
+    let state = server.state().await;
+    assert_eq!(state["ledger"]["emitted_ml"], before);
+    assert_eq!(state["sources"][0]["on"], false);
+    let r = server
+        .send(
+            "PUT",
+            "/api/sources/tap",
+            Some(r#"{"on": true, "rate_ml_per_s": 100}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204);
+    step(&server, 500).await;
+    let emitted = server.state().await["ledger"]["emitted_ml"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (emitted - before.as_f64().unwrap() - 50.0).abs() < 0.2,
+        "100 mL/s for 0.5 s: {emitted}"
+    );
+}
+
+#[tokio::test]
+async fn health_metrics_and_the_built_in_page_answer() {
+    let server = Pourlab::start(&[]);
+    assert_eq!(server.get("/healthz").await.json()["status"], "ok");
+    let metrics = server.get("/metrics").await;
+    assert_eq!(metrics.status, 200);
+    for name in [
+        "pourlab_step_seconds",
+        "pourlab_steps_per_second",
+        "pourlab_clients",
+        "pourlab_frames_sent_total",
+        "pourlab_frames_dropped_total",
+        "pourlab_bytes_out_total",
+        "pourlab_steps_dropped_total",
+    ] {
+        assert!(
+            metrics
+                .body
+                .lines()
+                .any(|l| l.starts_with(&format!("{name} "))),
+            "{name} missing"
+        );
+    }
+    let page = server.get("/").await;
+    assert_eq!(page.status, 200);
+    assert!(
+        page.body.contains("viewer has not been built"),
+        "{}",
+        page.body
+    );
+    assert_eq!(server.get("/no/such/file.js").await.status, 404);
+    assert_eq!(server.get("/../Cargo.toml").await.status, 404);
+}
