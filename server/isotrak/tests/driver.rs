@@ -169,15 +169,13 @@ fn starts_up_when_the_unit_already_streams_binary() {
 
 #[test]
 fn start_up_escalates_to_reinit_when_the_unit_is_mute() {
-    // Mute for longer than two status attempts: only the ^Y attempt can succeed.
-    let (emu, link) = emulator(|c| {
-        c.scheduled = vec![(Duration::ZERO, Fault::Stall(Duration::from_millis(900)))]
-    });
+    // A wedged unit ignores `c`, CR `c` and `S`: only the third attempt, with ^Y, works.
+    let (emu, link) = emulator(|c| c.wedged = true);
     let (driver, rx) = Driver::start(config(&link)).unwrap();
     take(&rx, 5);
     let s = driver.status();
     assert_eq!(s.reconnects, 0, "came up within the first session: {s:?}");
-    assert!(emu.stats().commands > 0);
+    assert_eq!(emu.stats().reinits, 1);
 }
 
 #[test]

@@ -25,6 +25,7 @@ fn help_documents_every_flag_and_fault() {
         "--units",
         "--list",
         "--continuous",
+        "--wedged",
         "--position-scale",
         "--angle-scale",
         "--seed",

@@ -13,9 +13,17 @@ fuzz_target!(|data: &[u8]| {
     let lists = ["2,4,1", "2,11,1", "2,11", "0,2,0,5,6,7,1", "4"];
     let list: OutputList = lists[usize::from(selector) % lists.len()].parse().unwrap();
     let cfg = DecoderConfig {
-        format: if selector & 0x10 != 0 { Format::Binary } else { Format::Ascii },
+        format: if selector & 0x10 != 0 {
+            Format::Binary
+        } else {
+            Format::Ascii
+        },
         list,
-        units: if selector & 0x20 != 0 { Units::Centimetres } else { Units::Inches },
+        units: if selector & 0x20 != 0 {
+            Units::Centimetres
+        } else {
+            Units::Inches
+        },
         ..DecoderConfig::default()
     };
     let mut d = Decoder::new(cfg);

@@ -28,6 +28,7 @@ Options:
   --units in|cm          power-up units [in]
   --list L               power-up output list [2,4,1]
   --continuous           power up streaming (as if `C` had been sent)
+  --wedged               ignore every command but ^Y until the first ^Y
   --position-scale IN    binary position full scale in inches [65.48]
   --angle-scale DEG      binary degrees per angle count [0.0054931640625 = 180/32768]
   --seed N               seed for garbage bytes [1]
@@ -71,6 +72,10 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Cli, CliError> {
         }
         if flag == "--continuous" {
             cfg.power_up.continuous = true;
+            continue;
+        }
+        if flag == "--wedged" {
+            cfg.wedged = true;
             continue;
         }
         let value = args

@@ -45,6 +45,8 @@ pub struct EmulatorConfig {
     pub scheduled: Vec<(Duration, Fault)>,
     /// Keep a [`SentRecord`] per record written (for tests and measurements).
     pub log_records: bool,
+    /// Start wedged: ignore everything but ^Y until the first ^Y (a unit only a reset revives).
+    pub wedged: bool,
 }
 
 impl Default for EmulatorConfig {
@@ -60,6 +62,7 @@ impl Default for EmulatorConfig {
             seed: 1,
             scheduled: Vec::new(),
             log_records: false,
+            wedged: false,
         }
     }
 }
@@ -82,6 +85,8 @@ pub struct EmulatorStats {
     pub records_corrupted: u64,
     pub garbage_bytes: u64,
     pub commands: u64,
+    /// ^Y commands obeyed.
+    pub reinits: u64,
 }
 
 pub(crate) struct Shared {

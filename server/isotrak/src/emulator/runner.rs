@@ -15,6 +15,7 @@ use super::fault::{Fault, Rng};
 use super::pty::{self, Pty};
 use super::{EmulatorConfig, SentRecord, Shared};
 use crate::codec::CommandReader;
+use crate::codec::command::REINIT;
 
 /// Longest wait on the master, so faults and the stop flag are seen promptly.
 const POLL: Duration = Duration::from_millis(5);
@@ -62,6 +63,7 @@ impl Runner {
         scheduled.sort_by_key(|(at, _)| *at);
         scheduled.reverse();
         let mut buf = [0u8; 256];
+        let mut wedged = self.cfg.wedged;
         while !self.stop.load(Ordering::Relaxed) {
             let now = Instant::now();
             while scheduled
@@ -96,13 +98,20 @@ impl Runner {
                         {
                             continue;
                         }
+                        if wedged && b != REINIT {
+                            continue;
+                        }
                         let Some(cmd) = reader.push(b) else { continue };
                         self.shared_lock().stats.commands += 1;
                         match device.handle(cmd) {
                             Reply::Nothing => {}
                             Reply::Bytes(bytes) => self.send(&bytes, now, &timers, &mut rng),
                             Reply::Records => self.emit(&device, now, &mut timers, &mut rng),
-                            Reply::Reinit => timers.silent_until = now + self.cfg.reinit_silence,
+                            Reply::Reinit => {
+                                wedged = false;
+                                self.shared_lock().stats.reinits += 1;
+                                timers.silent_until = now + self.cfg.reinit_silence;
+                            }
                         }
                     }
                 }
