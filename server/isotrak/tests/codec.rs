@@ -2,8 +2,8 @@
 //! the decoder's recovery from garbage, odd lengths and truncation.
 
 use isotrak::codec::{
-    BinaryScale, DataRecord, Decoder, DecoderConfig, Format, Item, OrientationSource, OutputList,
-    Record, STATUS_LEN, Sample, Units, encode_record,
+    BinaryScale, Command, CommandReader, DataRecord, Decoder, DecoderConfig, Format, Item,
+    OrientationSource, OutputList, Record, STATUS_LEN, Sample, Units, encode_record,
 };
 use isotrak::pose;
 use proptest::prelude::*;
@@ -170,13 +170,14 @@ fn every_list_format_and_unit_round_trips() {
                 let rec = record(2, [-12.34, 56.78, 9.1], [-30.0, 15.0, 170.0], &cfg.list);
                 let back = samples(&cfg, &encode(&rec, &cfg));
                 assert_eq!(back.len(), 1, "{list} {format:?} {units:?}");
-                let want = rec.to_sample(units, format);
+                let want = rec.to_sample(units, format, &cfg.list);
                 assert!(
                     close(&back[0].position, &want.position, 0.01),
                     "{list} {format:?}"
                 );
                 assert!(pose::angle_between_deg(back[0].orientation, want.orientation) < 0.1);
                 assert_eq!(back[0].orientation_from, want.orientation_from);
+                assert_eq!(back[0].list, cfg.list);
             }
         }
     }
@@ -303,12 +304,29 @@ fn list_items_fill_the_matching_fields() {
     let rec = record(1, [1.0, 2.0, 3.0], [10.0, 20.0, 30.0], &list);
     assert!(rec.euler.is_none() && rec.quaternion.is_none());
     assert_eq!(
-        rec.to_sample(Units::Inches, Format::Ascii).orientation_from,
+        rec.to_sample(Units::Inches, Format::Ascii, &list)
+            .orientation_from,
         OrientationSource::Cosines
     );
 }
 
 proptest! {
+    #[test]
+    fn command_reader_survives_random_bytes_and_still_reads_a_command(
+        noise in proptest::collection::vec(any::<u8>(), 0..300),
+    ) {
+        let mut r = CommandReader::new();
+        for &b in &noise {
+            r.push(b);
+        }
+        // A CR ends whatever the noise left pending; then a command reads as itself.
+        let mut got = Vec::new();
+        for &b in b"\rO2,11,1\r" {
+            got.extend(r.push(b));
+        }
+        prop_assert_eq!(got.last(), Some(&Command::OutputList(OutputList::position_quaternion())));
+    }
+
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600), status in any::<bool>()) {
         for mut cfg in formats() {

@@ -121,6 +121,7 @@ fn streams_binary_euler_in_centimetres_from_two_stations() {
         units: Units::Centimetres,
         list: "2,4".parse().unwrap(),
         stations: vec![1, 2],
+        hemisphere: Some([1.0, 0.0, 0.0]),
         ..config(&link)
     };
     let (driver, rx) = Driver::start(cfg).unwrap();
@@ -139,6 +140,30 @@ fn streams_binary_euler_in_centimetres_from_two_stations() {
         "two stations share 60 Hz: {}",
         s.rate_hz
     );
+}
+
+#[test]
+fn binary_stream_survives_garbage_and_truncation() {
+    let (emu, link) = emulator(|_| {});
+    let cfg = DriverConfig {
+        format: Format::Binary,
+        list: "2,11".parse().unwrap(),
+        ..config(&link)
+    };
+    let (driver, rx) = Driver::start(cfg).unwrap();
+    take(&rx, 10);
+    for fault in [
+        Fault::Garbage(300),
+        Fault::Truncate,
+        Fault::Garbage(50),
+        Fault::Truncate,
+    ] {
+        emu.inject(fault);
+        take(&rx, 5);
+    }
+    let s = wait_status(&driver, "the truncations counted", |s| s.bad_records >= 2);
+    assert_eq!((s.state, s.reconnects), (State::Streaming, 0));
+    assert!(s.garbage_bytes >= 300);
 }
 
 #[test]

@@ -135,7 +135,8 @@ impl Decoder {
     pub fn next_sample(&mut self) -> Option<Sample> {
         loop {
             if let Record::Data(d) = self.next_record()? {
-                return Some(d.to_sample(self.config.units, self.config.format));
+                let c = &self.config;
+                return Some(d.to_sample(c.units, c.format, &c.list));
             }
         }
     }

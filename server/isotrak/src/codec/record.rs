@@ -182,12 +182,14 @@ pub struct Sample {
     pub orientation: Quat,
     pub orientation_from: OrientationSource,
     pub format: Format,
+    /// The output list the record was laid out by.
+    pub list: OutputList,
 }
 
 impl DataRecord {
     /// The sample this record describes; the quaternion wins over Euler angles, which win
     /// over cosines, when a list carries more than one.
-    pub fn to_sample(&self, units: Units, format: Format) -> Sample {
+    pub fn to_sample(&self, units: Units, format: Format, list: &OutputList) -> Sample {
         let position = self.position.unwrap_or([0.0; 3]);
         let m = units.metres();
         let (orientation, orientation_from) = if let Some(q) = self.quaternion {
@@ -208,6 +210,7 @@ impl DataRecord {
             orientation,
             orientation_from,
             format,
+            list: list.clone(),
         }
     }
 
