@@ -178,3 +178,82 @@ pub fn run_binary(args: &[&str]) -> (Option<i32>, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// A WebSocket client of the wire protocol.
+pub mod client {
+    use futures_util::{SinkExt, StreamExt};
+    use std::time::Duration;
+    use tokio_tungstenite::tungstenite::Message;
+    use tokio_tungstenite::tungstenite::protocol::CloseFrame;
+
+    pub type Socket = tokio_tungstenite::WebSocketStream<
+        tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+    >;
+
+    pub async fn connect(url: &str) -> Socket {
+        tokio_tungstenite::connect_async(url)
+            .await
+            .unwrap_or_else(|e| panic!("connect {url}: {e}"))
+            .0
+    }
+
+    /// The next message that is not a ping or pong, within `secs`.
+    pub async fn next(socket: &mut Socket, secs: u64) -> Option<Message> {
+        loop {
+            match tokio::time::timeout(Duration::from_secs(secs), socket.next()).await {
+                Ok(Some(Ok(Message::Ping(_) | Message::Pong(_)))) => continue,
+                Ok(Some(Ok(m))) => return Some(m),
+                _ => return None,
+            }
+        }
+    }
+
+    pub async fn hello(socket: &mut Socket) -> serde_json::Value {
+        match next(socket, 10).await {
+            Some(Message::Text(t)) => serde_json::from_str(&t).expect("hello JSON"),
+            other => panic!("expected a hello, got {other:?}"),
+        }
+    }
+
+    /// The next binary frame, decoded; text messages (errors) are returned as `Err`.
+    pub async fn frame(socket: &mut Socket) -> Result<crate::wire::Frame, serde_json::Value> {
+        match next(socket, 10).await {
+            Some(Message::Binary(b)) => {
+                Ok(crate::wire::decode(&b).expect("a frame per docs/wire.md"))
+            }
+            Some(Message::Text(t)) => Err(serde_json::from_str(&t).expect("JSON text")),
+            other => panic!("expected a frame, got {other:?}"),
+        }
+    }
+
+    /// The next text message, skipping frames.
+    pub async fn text(socket: &mut Socket) -> serde_json::Value {
+        loop {
+            match next(socket, 10).await {
+                Some(Message::Binary(_)) => continue,
+                Some(Message::Text(t)) => return serde_json::from_str(&t).expect("JSON text"),
+                other => panic!("expected text, got {other:?}"),
+            }
+        }
+    }
+
+    /// Reads until the server closes; the close frame (code, reason).
+    pub async fn closed(socket: &mut Socket) -> (u16, String) {
+        loop {
+            match next(socket, 10).await {
+                Some(Message::Close(Some(CloseFrame { code, reason }))) => {
+                    return (code.into(), reason.to_string());
+                }
+                Some(Message::Close(None)) | None => panic!("closed without a close frame"),
+                Some(_) => continue,
+            }
+        }
+    }
+
+    pub async fn send(socket: &mut Socket, json: serde_json::Value) {
+        socket
+            .send(Message::Text(json.to_string().into()))
+            .await
+            .expect("sending");
+    }
+}

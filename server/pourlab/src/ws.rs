@@ -110,14 +110,19 @@ async fn client(socket: WebSocket, state: AppState, controller: bool) {
             None => return refuse(socket, &state, "no controller slot free").await,
         }
     }
-    let (sink, stream) = socket.split();
+    let (sink, mut stream) = socket.split();
     // The reader's replies and closes go through the writer, which owns the sink.
     let (replies, replies_rx) = mpsc::channel(16);
     let mut writer = tokio::spawn(write(sink, state.clone(), seat.slot, replies_rx));
     tokio::select! {
-        _ = read(stream, &state, seat.slot, replies) => {
-            // Let the writer send a final close, then stop it.
+        _ = read(&mut stream, &state, seat.slot, replies) => {
+            // Let the writer send its close, and read on until the client answers it: closing
+            // with unread input would reset the connection and lose the close frame.
             let _ = tokio::time::timeout(Duration::from_secs(1), &mut writer).await;
+            let drain = async { while let Some(Ok(m)) = stream.next().await {
+                if matches!(m, Message::Close(_)) { break }
+            } };
+            let _ = tokio::time::timeout(Duration::from_secs(1), drain).await;
         }
         _ = &mut writer => {}
     }
@@ -284,7 +289,7 @@ enum ClientMessage {
 type Stream = futures_util::stream::SplitStream<WebSocket>;
 
 async fn read(
-    mut stream: Stream,
+    stream: &mut Stream,
     state: &AppState,
     slot: Option<u16>,
     replies: mpsc::Sender<Message>,

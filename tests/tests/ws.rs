@@ -1,0 +1,306 @@
+//! The WebSocket of the real binary, decoded per docs/wire.md by an independent decoder.
+
+use pourlab_e2e::client::{self, closed, frame, hello, send};
+use pourlab_e2e::wire::Particles;
+use pourlab_e2e::{Pourlab, http};
+use serde_json::json;
+use std::time::{Duration, Instant};
+
+#[tokio::test]
+async fn an_observer_gets_the_hello_then_frames_it_can_decode() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    let hello = hello(&mut ws).await;
+    assert_eq!(
+        (hello["type"].as_str(), hello["protocol"].as_u64()),
+        (Some("hello"), Some(1))
+    );
+    assert_eq!(hello["role"], "observer");
+    assert_eq!(hello["scene"], server.get("/api/scene").await.json());
+    assert_eq!(
+        (hello["rate"].as_u64(), hello["stream_rate"].as_u64()),
+        (Some(1000), Some(60))
+    );
+    let containers = hello["containers"].as_array().unwrap();
+    assert_eq!(containers.len(), 2);
+    for c in containers {
+        let mesh = &c["mesh"];
+        let vertices = mesh["vertices"].as_array().unwrap().len() as u64;
+        assert!(
+            vertices > 0 && !mesh["mouth"].as_array().unwrap().is_empty(),
+            "{c}"
+        );
+        for t in mesh["triangles"].as_array().unwrap() {
+            assert!(
+                t.as_array()
+                    .unwrap()
+                    .iter()
+                    .all(|i| i.as_u64().unwrap() < vertices)
+            );
+        }
+    }
+
+    let first = frame(&mut ws).await.unwrap();
+    assert!(
+        first.resync(),
+        "the first frame carries every particle in flight"
+    );
+    assert_eq!(first.containers.len(), 2);
+    let started = Instant::now();
+    let mut last = first.step;
+    let mut particles = Particles::default();
+    particles.apply(&first);
+    for _ in 0..30 {
+        let f = frame(&mut ws).await.unwrap();
+        assert!(f.step >= last, "steps go forward");
+        last = f.step;
+        particles.apply(&f);
+        let cup = &f.containers[1];
+        assert!(
+            cup.volume_ml > 0.0 || f.step < 500,
+            "the tap fills the cup under it"
+        );
+        assert_eq!(cup.holder, 0xFFFF);
+        let [_, emitted, held, flight, spilled, _] = f.ledger;
+        assert!(
+            (emitted - (held + flight + spilled)).abs() < 1e-6,
+            "ledger {:?}",
+            f.ledger
+        );
+    }
+    let rate = 30.0 / started.elapsed().as_secs_f64();
+    assert!(rate > 20.0, "about 60 frames/s, got {rate:.1}");
+    assert!(
+        !particles.live.is_empty(),
+        "a running tap has particles in flight"
+    );
+}
+
+/// Emissions and ends applied by a viewer give exactly the server's particles in flight.
+#[tokio::test]
+async fn particle_events_track_the_world_exactly() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(
+        server.send("POST", "/api/sim/pause", None).await.status,
+        200
+    );
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    hello(&mut ws).await;
+    let mut particles = Particles::default();
+    let first = frame(&mut ws).await.unwrap();
+    particles.apply(&first);
+    let state = server.state().await;
+    assert_eq!(
+        particles.live.len() as u64,
+        state["particles_in_flight"].as_u64().unwrap()
+    );
+    assert!(!particles.live.is_empty());
+
+    let stepped = server
+        .send("POST", "/api/sim/step", Some(r#"{"steps": 700}"#))
+        .await
+        .json();
+    let target = stepped["step"].as_u64().unwrap();
+    let mut captured = 0;
+    loop {
+        let f = frame(&mut ws).await.unwrap();
+        particles.apply(&f);
+        captured += f.ends.iter().filter(|e| e.reason == 0).count();
+        assert!(
+            f.ends.iter().all(|e| e.reason == 1 || e.container < 2),
+            "{:?}",
+            f.ends
+        );
+        if f.step == target {
+            assert!(f.paused());
+            break;
+        }
+    }
+    let state = server.state().await;
+    assert_eq!(
+        particles.live.len() as u64,
+        state["particles_in_flight"].as_u64().unwrap()
+    );
+    assert!(captured > 0, "the cup under the tap caught particles");
+}
+
+#[tokio::test]
+async fn a_controllers_pose_reaches_the_world() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let token = server.token.clone().unwrap();
+    let mut ws = client::connect(&server.ws_url(Some(&token))).await;
+    let greeting = hello(&mut ws).await;
+    assert_eq!(greeting["role"], "controller");
+    let slot = greeting["slot"].as_u64().unwrap();
+    send(&mut ws, json!({"type": "grab", "container": "cup"})).await;
+    send(&mut ws, json!({"type": "pose", "container": "cup", "position": [0.25, 0.1, 0.0], "orientation": [0, 0, 0.2588190451, 0.9659258263]})).await;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let state = server.state().await;
+        let cup = &state["containers"][1];
+        if cup["pose"]["position"] == json!([0.25, 0.1, 0.0]) {
+            assert_eq!(cup["holder"].as_u64(), Some(slot));
+            break;
+        }
+        assert!(Instant::now() < deadline, "the pose never arrived: {cup}");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    // The frames show it there, and who holds it (older frames may still be queued).
+    let mut seen = false;
+    for _ in 0..300 {
+        let f = frame(&mut ws).await.unwrap();
+        if (f.containers[1].position[0] - 0.25).abs() < 1e-6 {
+            assert_eq!(f.containers[1].holder, slot as u16);
+            seen = true;
+            break;
+        }
+    }
+    assert!(seen, "a frame shows the new pose");
+
+    // One holder at a time: another controller and HTTP are refused while it is held.
+    let mut other = client::connect(&server.ws_url(Some(&token))).await;
+    hello(&mut other).await;
+    send(&mut other, json!({"type": "grab", "container": "cup"})).await;
+    let refused = client::text(&mut other).await;
+    assert_eq!(
+        (refused["type"].as_str(), refused["error"].as_str()),
+        (Some("error"), Some("conflict")),
+        "{refused}"
+    );
+    let http = server
+        .send(
+            "PUT",
+            "/api/containers/cup/pose",
+            Some(r#"{"position": [0, 0, 0]}"#),
+        )
+        .await;
+    assert_eq!(http.status, 409, "{}", http.body);
+
+    send(&mut ws, json!({"type": "release", "container": "cup"})).await;
+    send(&mut other, json!({"type": "grab", "container": "cup"})).await;
+    send(&mut other, json!({"type": "pose", "container": "cup", "position": [0.1, 0.0, 0.0], "orientation": [0, 0, 0, 1]})).await;
+    send(
+        &mut other,
+        json!({"type": "source", "source": "tap", "on": false}),
+    )
+    .await;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let state = server.state().await;
+        if state["containers"][1]["pose"]["position"] == json!([0.1, 0.0, 0.0])
+            && state["sources"][0]["on"] == false
+        {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the second controller's pose never arrived"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test]
+async fn controller_mistakes_get_an_error_and_the_socket_stays_open() {
+    let server = Pourlab::start(&[]);
+    let token = server.token.clone().unwrap();
+    let mut ws = client::connect(&server.ws_url(Some(&token))).await;
+    hello(&mut ws).await;
+    let cases = [
+        (
+            json!({"type": "pose", "container": "cup", "position": [0, 0, 0], "orientation": [0, 0, 0, 1]}),
+            "conflict",
+        ),
+        (json!({"type": "grab", "container": "nope"}), "not_found"),
+        (json!({"type": "grab", "container": "fixed"}), "conflict"),
+        (json!({"type": "fly", "container": "cup"}), "invalid"),
+        (
+            json!({"type": "source", "source": "tap", "rate_ml_per_s": -4}),
+            "invalid",
+        ),
+    ];
+    for (message, kind) in cases {
+        send(&mut ws, message.clone()).await;
+        let reply = client::text(&mut ws).await;
+        assert_eq!(reply["error"], kind, "{message} → {reply}");
+    }
+    send(&mut ws, json!({"type": "grab", "container": "cup"})).await;
+    send(&mut ws, json!({"type": "pose", "container": "cup", "position": [0, 0, 0], "orientation": [0, 0, 0, 0]})).await;
+    assert_eq!(client::text(&mut ws).await["error"], "invalid");
+    assert!(frame(&mut ws).await.is_ok(), "still streaming");
+
+    let mut observer = client::connect(&server.ws_url(None)).await;
+    hello(&mut observer).await;
+    send(&mut observer, json!({"type": "grab", "container": "cup"})).await;
+    assert_eq!(client::text(&mut observer).await["error"], "unauthorized");
+}
+
+#[tokio::test]
+async fn a_grab_lapses_after_five_silent_seconds() {
+    let server = Pourlab::start(&[]);
+    let token = server.token.clone().unwrap();
+    let mut ws = client::connect(&server.ws_url(Some(&token))).await;
+    hello(&mut ws).await;
+    send(&mut ws, json!({"type": "grab", "container": "cup"})).await;
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert!(server.state().await["containers"][1]["holder"].is_u64());
+    tokio::time::sleep(Duration::from_millis(5300)).await;
+    assert!(
+        server.state().await["containers"][1]["holder"].is_null(),
+        "the grab lapsed"
+    );
+}
+
+#[tokio::test]
+async fn limits_are_refused_with_a_close_code_and_reason() {
+    let server = Pourlab::start(&["--max-clients", "3"]);
+    let token = server.token.clone().unwrap();
+
+    let mut big = client::connect(&server.ws_url(Some(&token))).await;
+    hello(&mut big).await;
+    send(
+        &mut big,
+        json!({"type": "grab", "container": "x".repeat(70_000)}),
+    )
+    .await;
+    let (code, reason) = closed(&mut big).await;
+    assert_eq!(code, 1009, "{reason}");
+    assert!(reason.contains("65536"), "{reason}");
+    drop(big);
+
+    let mut flood = client::connect(&server.ws_url(Some(&token))).await;
+    hello(&mut flood).await;
+    for _ in 0..300 {
+        send(&mut flood, json!({"type": "release", "container": "cup"})).await;
+    }
+    let (code, reason) = closed(&mut flood).await;
+    assert_eq!(code, 1008);
+    assert!(reason.contains("240 messages per second"), "{reason}");
+    drop(flood);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+
+    let mut kept = Vec::new();
+    for _ in 0..3 {
+        let mut ws = client::connect(&server.ws_url(None)).await;
+        hello(&mut ws).await;
+        kept.push(ws);
+    }
+    let mut fourth = client::connect(&server.ws_url(None)).await;
+    let (code, reason) = closed(&mut fourth).await;
+    assert_eq!(code, 1008);
+    assert!(reason.contains("3 clients"), "{reason}");
+    for ws in &mut kept {
+        assert!(frame(ws).await.is_ok(), "the others keep streaming");
+    }
+
+    let wrong = tokio_tungstenite::connect_async(server.ws_url(Some("wrong"))).await;
+    match wrong {
+        Err(tokio_tungstenite::tungstenite::Error::Http(r)) => assert_eq!(r.status(), 401),
+        other => panic!("a wrong token must be refused with 401, got {other:?}"),
+    }
+    let metrics = http::request(&server.base, "GET", "/metrics", None, None)
+        .await
+        .body;
+    assert!(metrics.contains("pourlab_clients 3"), "{metrics}");
+}
