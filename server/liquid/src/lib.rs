@@ -30,4 +30,5 @@ pub use events::ParticleEvent;
 pub use ledger::Ledger;
 pub use scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
 pub use source::Source;
+pub use build::{DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES};
 pub use world::{InputError, MAX_PARTICLES, StepReport, World};

@@ -40,11 +40,18 @@ pub(crate) fn pour(world: &mut World, end: f64) {
     }
 }
 
-/// Sharp-crested weir: `Q = Cd · (2/3) · b · sqrt(2 g) · head^(3/2)`, with the crest width b
-/// taken as the diameter of a circle of the mouth's area.
+/// Flow out of the mouth with `head` of liquid above F. Over a rim it is a sharp-crested
+/// weir, `Q = Cd · (2/3) · b · sqrt(2 g) · head^(3/2)`, with the crest width b taken as the
+/// diameter of a circle of the mouth's area. A mouth that faces down is no weir but an
+/// orifice, `Q = Cd · A · sqrt(2 g head)`: without it an upturned cup would drain ever more
+/// slowly and never empty. `facing_down` (0 for a level mouth, 1 upside down) blends the two.
 fn weir_rate_m3_per_s(container: &Container, cd: f64, gravity: f64, head: f64) -> f64 {
-    let width = 2.0 * (container.cavity.mouth().area / std::f64::consts::PI).sqrt();
-    cd * (2.0 / 3.0) * width * (2.0 * gravity).sqrt() * head.powf(1.5)
+    let mouth = container.cavity.mouth();
+    let width = 2.0 * (mouth.area / std::f64::consts::PI).sqrt();
+    let facing_down = (-(container.pose.orientation * mouth.normal).y).max(0.0);
+    let weir = (2.0 / 3.0) * width * head.powf(1.5);
+    let orifice = mouth.area * head.sqrt();
+    cd * (2.0 * gravity).sqrt() * ((1.0 - facing_down) * weir + facing_down * orifice)
 }
 
 /// Takes `released` mL out of container `c` and emits the whole particles it makes

@@ -253,8 +253,12 @@ impl World {
 
     /// Every container's surface height from its volume, or from the dipping solve.
     fn settle_levels(&mut self) {
-        for (i, container) in self.containers.iter_mut().enumerate() {
-            container.derive_level(self.dipping.solved_surface(i));
+        for i in 0..self.containers.len() {
+            let solved = self
+                .dipping
+                .is_host(i)
+                .then(|| dipping::host_surface_y(&self.containers, &self.dipping, i));
+            self.containers[i].derive_level(solved);
         }
     }
 }

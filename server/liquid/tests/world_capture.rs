@@ -1,0 +1,86 @@
+//! Capture through the mouth (eqs. 2.6-2.7) tested on the particle's path in the container's
+//! moving frame, and deflection off outer walls.
+
+mod common;
+
+use common::*;
+use glam::{DQuat, DVec3};
+use liquid::{OutflowLaw, Pose, World};
+
+#[test]
+fn a_tap_fills_the_cup_below_it_at_the_tap_rate() {
+    let mut world = World::new(&thesis_scene()).unwrap();
+    run(&mut world, 3_000);
+    // 60 mL/s for 3 s, less what is still falling (0.4 m of fall takes ~0.29 s).
+    let got = volume(&world, "fixed");
+    assert!((got - 60.0 * (3.0 - 0.286)).abs() < 3.0, "fixed cup holds {got} mL");
+    assert_eq!(volume(&world, "movable"), 0.0);
+}
+
+#[test]
+fn level_rises_with_captured_volume_eq_2_7() {
+    let mut world = World::new(&thesis_scene()).unwrap();
+    run(&mut world, 2_000);
+    let cup = &world.containers()[0];
+    let area = cup.capacity_ml() / (CUP_HEIGHT * 1e6);
+    let expected = 0.5 + cup.volume_ml() * 1e-6 / area;
+    let got = cup.surface_y().unwrap();
+    assert!((got - expected).abs() < 1e-9, "surface {got} vs {expected}");
+}
+
+#[test]
+fn a_cup_moving_at_ten_metres_a_second_through_a_stream_lets_nothing_through_its_wall() {
+    let mut world = World::new(&thesis_scene()).unwrap();
+    run(&mut world, 500);
+    let movable = 1;
+    let y = 0.6;
+    let speed = 10.0;
+    let mut x = -0.5;
+    while x < 0.5 {
+        x += speed * world.dt();
+        world.set_pose(movable, Pose::new(DVec3::new(x, y, 0.0), DQuat::IDENTITY)).unwrap();
+        world.step();
+        assert_balanced(&world);
+        let cup = &world.containers()[movable];
+        for i in 0..world.particles().len() {
+            let p = world.particles().position_at(i, world.time(), world.gravity());
+            assert!(!cup.cavity().contains(cup.pose().to_local(p)), "particle {i} inside the moving cup's wall at {p}");
+        }
+    }
+    assert!(world.report().deflections > 0, "the stream hit the cup's side");
+}
+
+#[test]
+fn a_full_flip_in_one_step_under_the_tap_lets_nothing_through_the_base() {
+    let mut world = World::new(&thesis_scene()).unwrap();
+    let at = DVec3::new(0.0, 0.65, 0.0);
+    world.set_pose(1, Pose::new(at, DQuat::IDENTITY)).unwrap();
+    run(&mut world, 1_000);
+    assert!(volume(&world, "movable") > 10.0, "the movable cup caught the stream first");
+    world.set_pose(1, tilt(at + DVec3::new(0.0, 0.1, 0.0), 180.0)).unwrap();
+    for _ in 0..500 {
+        world.step();
+        assert_balanced(&world);
+        let cup = &world.containers()[1];
+        for i in 0..world.particles().len() {
+            let p = world.particles().position_at(i, world.time(), world.gravity());
+            assert!(!cup.cavity().contains(cup.pose().to_local(p)), "particle inside the flipped cup's wall");
+        }
+    }
+    assert!(volume(&world, "movable") < 0.1, "the flipped cup emptied but for a particle's remainder");
+}
+
+#[test]
+fn a_stream_on_an_upturned_base_runs_off_instead_of_piling_up() {
+    let mut world = World::new(&scene(
+        vec![common::cup("cup", DVec3::new(0.0, 0.6, 0.0), 0.0, true)],
+        vec![tap("tap", DVec3::new(0.0, 0.9, 0.0), 60.0)],
+        OutflowLaw::Instant,
+    ))
+    .unwrap();
+    world.set_pose(0, tilt(DVec3::new(0.0, 0.6, 0.0), 180.0)).unwrap();
+    run(&mut world, 5_000);
+    assert_eq!(volume(&world, "cup"), 0.0, "an upturned cup catches nothing");
+    let ledger = world.ledger();
+    assert!(ledger.spilled_ml > 0.8 * ledger.emitted_ml - 30.0, "the stream reaches the ground: {ledger:?}");
+}
