@@ -13,7 +13,8 @@ use serialport::{ClearBuffer, SerialPort};
 use super::TimedSample;
 use super::config::{DriverConfig, FlowControl, Mode};
 use super::status::{ErrorReason, State, StatusHandle};
-use crate::codec::{Command, Decoder, DecoderStats, Record};
+use crate::codec::command::REINIT;
+use crate::codec::{Command, Decoder, DecoderStats, Format, Record, Units};
 
 /// Time for records already on the line to arrive before the input is flushed.
 const SETTLE: Duration = Duration::from_millis(100);
@@ -159,7 +160,7 @@ impl<'a> Session<'a> {
                 0 => self.send(b"c")?,
                 1 => self.send(b"\rc")?,
                 _ => {
-                    self.send(&[b'\r', crate::codec::command::REINIT])?;
+                    self.send(&[b'\r', REINIT])?;
                     self.wait(self.cfg.reinit_delay)?;
                     self.send(b"c")?;
                 }
@@ -204,12 +205,12 @@ impl<'a> Session<'a> {
             );
         }
         cmds.push(match cfg.units {
-            crate::codec::Units::Inches => Command::Inches,
-            crate::codec::Units::Centimetres => Command::Centimetres,
+            Units::Inches => Command::Inches,
+            Units::Centimetres => Command::Centimetres,
         });
         cmds.push(match cfg.format {
-            crate::codec::Format::Ascii => Command::Ascii,
-            crate::codec::Format::Binary => Command::Binary,
+            Format::Ascii => Command::Ascii,
+            Format::Binary => Command::Binary,
         });
         for cmd in &cmds {
             self.send(&cmd.encode())?;
@@ -230,7 +231,7 @@ impl<'a> Session<'a> {
             Mode::Continuous => None,
         };
         let mut next_poll = start;
-        let (mut window_start, mut window_count) = (start, 0u32);
+        let mut rate = RateWindow { start, count: 0 };
         loop {
             if self.ctx.stopped() {
                 return End::Stopped;
@@ -259,9 +260,9 @@ impl<'a> Session<'a> {
             }
             if delivered > 0 {
                 last_record = received;
-                window_count += delivered;
+                rate.count += delivered;
             }
-            self.report(received, dropped, &mut window_start, &mut window_count);
+            self.report(received, dropped, &mut rate);
             if delivered > 0 {
                 self.ctx.status.set_state(State::Streaming);
             }
@@ -272,25 +273,36 @@ impl<'a> Session<'a> {
     }
 
     /// Folds the decoder's new counts and the rate into the shared status.
-    fn report(
-        &mut self,
-        now: Instant,
-        dropped: u64,
-        window_start: &mut Instant,
-        window_count: &mut u32,
-    ) {
+    fn report(&mut self, now: Instant, dropped: u64, rate: &mut RateWindow) {
         let stats = self.decoder.stats();
         let mut s = self.ctx.status.lock();
         s.records += stats.records - self.reported.records;
         s.garbage_bytes += stats.garbage_bytes - self.reported.garbage_bytes;
         s.bad_records += stats.bad_records - self.reported.bad_records;
         s.dropped += dropped;
-        let elapsed = now.duration_since(*window_start);
-        if elapsed >= Duration::from_secs(1) {
-            s.rate_hz = f64::from(*window_count) / elapsed.as_secs_f64();
-            *window_start = now;
-            *window_count = 0;
+        if let Some(hz) = rate.roll(now) {
+            s.rate_hz = hz;
         }
         self.reported = stats;
+    }
+}
+
+/// Records counted over windows of about a second.
+struct RateWindow {
+    start: Instant,
+    count: u32,
+}
+
+impl RateWindow {
+    /// The rate of the window just closed, once a second has passed.
+    fn roll(&mut self, now: Instant) -> Option<f64> {
+        let elapsed = now.duration_since(self.start);
+        if elapsed < Duration::from_secs(1) {
+            return None;
+        }
+        let hz = f64::from(self.count) / elapsed.as_secs_f64();
+        self.start = now;
+        self.count = 0;
+        Some(hz)
     }
 }
