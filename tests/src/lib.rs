@@ -56,13 +56,13 @@ impl Pourlab {
         let stderr =
             std::env::temp_dir().join(format!("pourlab-e2e-{}-{n}.log", std::process::id()));
         let mut child = Command::new(binary())
-            .args([
-                "serve",
-                "--bind",
-                "127.0.0.1:0",
-                "--web",
-                "/nonexistent-web-dir",
-            ])
+            .args(["serve", "--bind", "127.0.0.1:0"])
+            // No viewer unless the test gives one: the built-in page is what tests expect.
+            .args(if args.contains(&"--web") {
+                &[][..]
+            } else {
+                &["--web", "/nonexistent-web-dir"][..]
+            })
             .args(args)
             .env("RUST_LOG", "info")
             .env_remove("POURLAB_TOKEN")

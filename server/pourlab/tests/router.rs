@@ -1,0 +1,143 @@
+//! The router called in-process with `oneshot`: the OpenAPI document covers every route and
+//! every documented route answers.
+
+use axum::body::Body;
+use axum::http::{Method, Request, StatusCode};
+use pourlab::config::{Config, Limits};
+use pourlab::{Server, app, scenes};
+use tower::ServiceExt;
+
+fn server() -> Server {
+    let (scene, _) = scenes::load("thesis").unwrap();
+    let config = Config {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        scene,
+        rate: 1000,
+        stream_rate: 60,
+        token: Some("secret".into()),
+        web_dir: "/nonexistent".into(),
+        limits: Limits::default(),
+    };
+    Server::start(&config).unwrap()
+}
+
+async fn call(
+    server: &Server,
+    method: Method,
+    uri: &str,
+    token: Option<&str>,
+) -> (StatusCode, String) {
+    let mut req = Request::builder().method(method).uri(uri);
+    if let Some(t) = token {
+        req = req.header("authorization", format!("Bearer {t}"));
+    }
+    let response = app(server.state.clone())
+        .oneshot(req.body(Body::empty()).unwrap())
+        .await
+        .unwrap();
+    let status = response.status();
+    let body = axum::body::to_bytes(response.into_body(), 1 << 24)
+        .await
+        .unwrap();
+    (status, String::from_utf8_lossy(&body).into_owned())
+}
+
+/// The routes the issue asks for; the document must have exactly these.
+const ROUTES: &[(&str, &str)] = &[
+    ("get", "/api/scene"),
+    ("put", "/api/scene"),
+    ("get", "/api/state"),
+    ("put", "/api/containers/{id}/pose"),
+    ("post", "/api/containers/{id}/path"),
+    ("delete", "/api/containers/{id}/path"),
+    ("put", "/api/sources/{id}"),
+    ("post", "/api/sim/pause"),
+    ("post", "/api/sim/resume"),
+    ("post", "/api/sim/reset"),
+    ("post", "/api/sim/step"),
+    ("get", "/healthz"),
+    ("get", "/metrics"),
+    ("get", "/api/openapi.json"),
+    ("get", "/ws"),
+];
+
+#[tokio::test]
+async fn the_openapi_document_lists_every_route_and_schema() {
+    let server = server();
+    let (status, body) = call(&server, Method::GET, "/api/openapi.json", None).await;
+    assert_eq!(status, StatusCode::OK);
+    let doc: serde_json::Value = serde_json::from_str(&body).expect("valid JSON");
+    assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
+    let paths = doc["paths"].as_object().unwrap();
+    let mut documented: Vec<(String, String)> = paths
+        .iter()
+        .flat_map(|(path, item)| {
+            item.as_object()
+                .unwrap()
+                .keys()
+                .map(move |m| (m.clone(), path.clone()))
+        })
+        .filter(|(m, _)| m != "parameters")
+        .collect();
+    documented.sort();
+    let mut expected: Vec<(String, String)> = ROUTES
+        .iter()
+        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .collect();
+    expected.sort();
+    assert_eq!(documented, expected);
+    let schemas = doc["components"]["schemas"].as_object().unwrap();
+    for name in [
+        "SceneJson",
+        "ShapeJson",
+        "PoseJson",
+        "StateJson",
+        "PathBody",
+        "StepBody",
+        "SourceBody",
+        "ErrorBody",
+        "SimStatus",
+    ] {
+        assert!(schemas.contains_key(name), "schema {name} missing");
+    }
+    assert!(doc["components"]["securitySchemes"]["token"].is_object());
+    server.stop();
+}
+
+#[tokio::test]
+async fn every_documented_route_is_routed() {
+    let server = server();
+    for (method, path) in ROUTES {
+        let uri = path.replace(
+            "{id}",
+            if path.contains("sources") {
+                "tap"
+            } else {
+                "cup"
+            },
+        );
+        let method = Method::from_bytes(method.to_uppercase().as_bytes()).unwrap();
+        let (status, body) = call(&server, method.clone(), &uri, None).await;
+        assert!(
+            status != StatusCode::NOT_FOUND && status != StatusCode::METHOD_NOT_ALLOWED,
+            "{method} {uri}: {status} {body}"
+        );
+        let changes_world = method != Method::GET;
+        assert_eq!(
+            changes_world,
+            status == StatusCode::UNAUTHORIZED,
+            "{method} {uri}: {status}"
+        );
+    }
+    server.stop();
+}
+
+#[tokio::test]
+async fn the_token_opens_the_door() {
+    let server = server();
+    let (status, body) = call(&server, Method::POST, "/api/sim/pause", Some("secret")).await;
+    assert_eq!(status, StatusCode::OK, "{body}");
+    let (status, _) = call(&server, Method::POST, "/api/sim/pause", Some("secreT")).await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    server.stop();
+}

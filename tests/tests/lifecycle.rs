@@ -1,0 +1,112 @@
+//! Starting and stopping the real binary: the command line, scene files, the viewer's files,
+//! and a clean exit on SIGTERM with clients connected.
+
+use pourlab_e2e::client::{self, closed, hello};
+use pourlab_e2e::{Pourlab, run_binary};
+use std::time::Duration;
+
+#[tokio::test]
+async fn sigterm_closes_sockets_and_exits_zero() {
+    let server = Pourlab::start(&[]);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    hello(&mut ws).await;
+    let base = server.base.clone();
+    let closing = tokio::spawn(async move { closed(&mut ws).await });
+    let status = tokio::task::spawn_blocking(move || {
+        let log = server.log();
+        (server.terminate(Duration::from_secs(5)), log)
+    });
+    let (status, _) = status.await.unwrap();
+    let status = status.expect("pourlab exits within 5 s of SIGTERM");
+    assert_eq!(status.code(), Some(0), "clean exit");
+    let (code, reason) = closing.await.unwrap();
+    assert_eq!(code, 1001, "{reason}");
+    assert!(
+        tokio::net::TcpStream::connect(base.trim_start_matches("http://"))
+            .await
+            .is_err(),
+        "no longer listening"
+    );
+}
+
+#[test]
+fn scenes_lists_the_built_ins_and_help_documents_every_flag() {
+    let (code, out, _) = run_binary(&["scenes"]);
+    assert_eq!(code, Some(0));
+    for name in ["thesis", "pour", "scoop"] {
+        assert!(out.lines().any(|l| l.starts_with(name)), "{name} in {out}");
+    }
+    let (code, help, _) = run_binary(&["serve", "--help"]);
+    assert_eq!(code, Some(0));
+    for flag in [
+        "--bind",
+        "--scene",
+        "--rate",
+        "--stream-rate",
+        "--token",
+        "--no-auth",
+        "--web",
+        "--max-clients",
+    ] {
+        assert!(help.contains(flag), "{flag} in {help}");
+    }
+}
+
+#[test]
+fn a_bad_scene_file_names_the_field_and_exits_non_zero() {
+    let file = std::env::temp_dir().join(format!("pourlab-bad-scene-{}.json", std::process::id()));
+    std::fs::write(&file, r#"{"containers": [{"id": "a", "shape": {"box": {"size": [1, 2]}}, "pose": {"position": [0, 0, 0]}}]}"#).unwrap();
+    let (code, _, err) = run_binary(&[
+        "serve",
+        "--bind",
+        "127.0.0.1:0",
+        "--scene",
+        file.to_str().unwrap(),
+    ]);
+    std::fs::remove_file(&file).unwrap();
+    assert_ne!(code, Some(0));
+    assert!(err.contains("containers[0].shape.box.size"), "{err}");
+    let (code, _, err) = run_binary(&["serve", "--scene", "no-such-scene"]);
+    assert_ne!(code, Some(0));
+    assert!(err.contains("not a built-in scene"), "{err}");
+}
+
+#[tokio::test]
+async fn no_auth_lets_anyone_change_the_world() {
+    let server = Pourlab::start(&["--no-auth"]);
+    assert_eq!(server.token, None);
+    let r = server.send_anonymous("POST", "/api/sim/pause", None).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    assert_eq!(hello(&mut ws).await["role"], "controller");
+}
+
+#[tokio::test]
+async fn the_viewers_files_are_served_from_the_web_dir() {
+    let dir = std::env::temp_dir().join(format!("pourlab-web-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("assets")).unwrap();
+    std::fs::write(dir.join("index.html"), "<html>viewer</html>").unwrap();
+    std::fs::write(dir.join("assets/app.js"), "console.log(1)").unwrap();
+    let server = Pourlab::start(&["--web", dir.to_str().unwrap()]);
+    let index = server.get("/").await;
+    assert_eq!(
+        (index.status, index.body.as_str()),
+        (200, "<html>viewer</html>")
+    );
+    assert!(
+        index
+            .header("content-type")
+            .unwrap()
+            .starts_with("text/html")
+    );
+    let js = server.get("/assets/app.js").await;
+    assert_eq!(js.status, 200);
+    assert!(
+        js.header("content-type")
+            .unwrap()
+            .starts_with("text/javascript")
+    );
+    assert_eq!(server.get("/assets/missing.js").await.status, 404);
+    drop(server);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
