@@ -6,7 +6,7 @@ use crate::geometry::{Cavity, LevelModel, shapes};
 use crate::scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
 use crate::source::Source;
 use crate::{MeshError, Pose};
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
 /// More containers than a classroom scene needs; the pairwise interaction test is quadratic.
 pub const MAX_CONTAINERS: usize = 256;
@@ -37,23 +37,25 @@ fn in_range(field: &str, value: f64, low: f64, high: f64) -> Result<f64, SceneEr
     Ok(value)
 }
 
-/// A usable orientation: finite and normalisable (a quaternion far from unit length is
-/// normalised, one of length ~0 cannot be).
-pub(crate) fn unit_orientation(field: &str, q: DQuat) -> Result<DQuat, SceneError> {
+/// A usable pose: finite, with an orientation that can be normalised (a quaternion far from
+/// unit length is normalised; one of length ~0 cannot be). Allocates only to report an error,
+/// since poses arrive every step.
+pub(crate) fn checked_pose(field: &str, pose: Pose) -> Result<Pose, SceneError> {
+    if !pose.position.is_finite() {
+        return Err(invalid(format!("{field}.position"), format!("{} has a non-finite component", pose.position)));
+    }
+    let q = pose.orientation;
     if !q.is_finite() {
-        return Err(invalid(field, "orientation has a non-finite component"));
+        return Err(invalid(format!("{field}.orientation"), "has a non-finite component"));
     }
     let length = q.length();
     if length < 1e-6 {
-        return Err(invalid(field, format!("orientation has length {length}, which cannot be normalised")));
+        return Err(invalid(
+            format!("{field}.orientation"),
+            format!("has length {length}, which cannot be normalised"),
+        ));
     }
-    Ok(q / length)
-}
-
-pub(crate) fn checked_pose(field: &str, pose: Pose) -> Result<Pose, SceneError> {
-    let position = finite_vec(&format!("{field}.position"), pose.position)?;
-    let orientation = unit_orientation(&format!("{field}.orientation"), pose.orientation)?;
-    Ok(Pose { position, orientation })
+    Ok(Pose { position: pose.position, orientation: q / length })
 }
 
 /// Checks the world-wide numbers of a scene.

@@ -1,0 +1,52 @@
+//! `World::step` does not allocate once its buffers have grown (a counting allocator).
+#![allow(unsafe_code)] // a global allocator can only be written with `unsafe`
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use liquid::World;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn step_and_pose_input_do_not_allocate_after_warm_up() {
+    let mut world = World::new(&thesis_scene()).unwrap();
+    let movable = 1;
+    let at = DVec3::new(0.05, 0.62, 0.0);
+    // Warm up through everything the measured phase does: capture, deflection, pouring.
+    let mut drive = |world: &mut World, steps: usize| {
+        for step in 0..steps {
+            let theta = (step % 2_000) as f64 * 0.06;
+            world.set_pose(movable, tilt(at, theta)).unwrap();
+            world.step();
+        }
+    };
+    drive(&mut world, 6_000);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    drive(&mut world, 4_000);
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert_eq!(allocations, 0, "{allocations} allocations in 4,000 steps after warm-up");
+    assert!(world.ledger().emitted_ml > 0.0 && world.report().deflections > 0);
+}
