@@ -44,48 +44,19 @@ impl Cavity {
         let origin = extent.lowest;
         let rise = h - extent.lo;
         let apex = rise / up.length_squared() * up;
-        let mut volume = 0.0;
-        let mut twice_area = 0.0;
+        let (mut six_volume, mut twice_area) = (0.0, 0.0);
         for tri in &self.triangles {
             let r = tri.map(|i| self.vertices[i as usize] - origin);
             let d = r.map(|x| up.dot(x) - rise);
-            let p = r.map(|x| x - apex);
-            let inside = d.map(|x| x <= 0.0);
-            if inside == [true; 3] {
-                volume += p[0].dot(p[1].cross(p[2]));
+            // Most faces lie wholly above the plane: skip them before any more arithmetic.
+            if d[0] > 0.0 && d[1] > 0.0 && d[2] > 0.0 {
                 continue;
             }
-            if inside == [false; 3] {
-                continue;
-            }
-            let mut poly = [DVec3::ZERO; 4];
-            let mut n = 0;
-            let (mut exit, mut entry) = (DVec3::ZERO, DVec3::ZERO);
-            for k in 0..3 {
-                let j = (k + 1) % 3;
-                if inside[k] {
-                    poly[n] = p[k];
-                    n += 1;
-                }
-                if inside[k] != inside[j] {
-                    let x = crossing((tri[k], p[k], d[k]), (tri[j], p[j], d[j]));
-                    poly[n] = x;
-                    n += 1;
-                    if inside[k] {
-                        exit = x;
-                    } else {
-                        entry = x;
-                    }
-                }
-            }
-            for k in 1..n - 1 {
-                volume += poly[0].dot(poly[k].cross(poly[k + 1]));
-            }
-            // The cap's boundary runs each cut edge backwards (entry → exit); its area vector
-            // points along `up`.
-            twice_area += up.dot(entry.cross(exit));
+            let (v, a) = clip_face(*tri, r.map(|x| x - apex), d, up);
+            six_volume += v;
+            twice_area += a;
         }
-        (volume / 6.0, 0.5 * twice_area)
+        (six_volume / 6.0, 0.5 * twice_area)
     }
 
     /// The cross-section polygon `up · x = h` of the convex cavity, in order (counter-clockwise
@@ -188,6 +159,46 @@ impl Cavity {
         }
         best.1
     }
+}
+
+/// One face's share of the clipped volume and section area: six times the signed volume of its
+/// part below the plane as a fan to the apex, and twice its cut edge's share of the section
+/// area. `p` are the face's vertices relative to the apex (on the plane), `d` their signed
+/// heights above the plane, `tri` their indices (for bit-identical edge crossings).
+pub(super) fn clip_face(tri: [u32; 3], p: [DVec3; 3], d: [f64; 3], up: DVec3) -> (f64, f64) {
+    let inside = d.map(|x| x <= 0.0);
+    if inside == [true; 3] {
+        return (p[0].dot(p[1].cross(p[2])), 0.0);
+    }
+    if inside == [false; 3] {
+        return (0.0, 0.0);
+    }
+    let mut poly = [DVec3::ZERO; 4];
+    let mut n = 0;
+    let (mut exit, mut entry) = (DVec3::ZERO, DVec3::ZERO);
+    for k in 0..3 {
+        let j = (k + 1) % 3;
+        if inside[k] {
+            poly[n] = p[k];
+            n += 1;
+        }
+        if inside[k] != inside[j] {
+            let x = crossing((tri[k], p[k], d[k]), (tri[j], p[j], d[j]));
+            poly[n] = x;
+            n += 1;
+            if inside[k] {
+                exit = x;
+            } else {
+                entry = x;
+            }
+        }
+    }
+    let six_volume = (1..n - 1)
+        .map(|k| poly[0].dot(poly[k].cross(poly[k + 1])))
+        .sum();
+    // The cap's boundary runs each cut edge backwards (entry → exit); its area vector points
+    // along `up`.
+    (six_volume, up.dot(entry.cross(exit)))
 }
 
 /// Where the edge between two vertices (`(index, position, signed distance)`, of opposite sides)

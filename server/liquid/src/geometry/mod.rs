@@ -6,9 +6,11 @@
 //!   and a segment by the faces (capture, 2.2.1).
 //! - [`level`]: the level for a volume (2.3), the outflow point (2.2) and the maximum volume.
 //! - [`shapes`]: built-in containers.
-//! - [`table`]: the look-up tables and [`LevelModel`].
+//! - [`table`]: the look-up tables and [`LevelModel`]; [`kernel`] sweeps one direction's
+//!   levels to build them.
 
 mod clip;
+mod kernel;
 mod level;
 mod mesh;
 pub mod shapes;

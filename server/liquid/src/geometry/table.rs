@@ -15,6 +15,7 @@
 use glam::DVec3;
 
 use super::Cavity;
+use super::kernel::Sweep;
 
 /// Containers with at most this many faces use the exact kernel. Measured by
 /// `benches/level_query.rs`: an exact `level_for_volume` on a 64-face cylinder costs about 2 µs,
@@ -130,23 +131,20 @@ impl Table {
             full: cavity.volume(),
         };
         let last = f64::from(side - 1);
+        let mut sweep = Sweep::new(cavity);
         for row in 0..side {
             for col in 0..side {
                 let up = decode(
                     2.0 * f64::from(col) / last - 1.0,
                     2.0 * f64::from(row) / last - 1.0,
                 );
-                let extent = cavity.extent(up);
-                let (lo, hi) = (extent.lo, extent.hi);
+                let (lo, hi) = cavity.height_range(up);
                 table.hmin.push(lo);
                 table.hmax.push(hi);
                 table.volume.push(0.0);
-                for j in 1..levels - 1 {
-                    let h = lo + (hi - lo) * f64::from(j) / f64::from(levels - 1);
-                    table
-                        .volume
-                        .push(cavity.clip_measure(up, h, &extent).0.clamp(0.0, table.full));
-                }
+                let step = (hi - lo) / f64::from(levels - 1);
+                let inner = (1..levels - 1).map(|j| lo + step * f64::from(j));
+                sweep.volumes(cavity, up, inner, &mut table.volume);
                 table.volume.push(table.full);
                 // Rounding may make a row dip by an ulp; interpolation relies on monotone rows.
                 let start = table.volume.len() - levels as usize;
