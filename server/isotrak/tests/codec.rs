@@ -144,7 +144,7 @@ fn binary_euler_uses_the_angle_scale_setting() {
 
 #[test]
 fn status_record_is_kept_raw_only_when_expected() {
-    let raw: &[u8; STATUS_LEN] = b"21S03A000ISOTRAK2 \r\n\0";
+    let raw: &[u8; STATUS_LEN] = b"21S03A000ISOTRAK2  \r\n";
     let cfg = config(Format::Ascii, "2,4,1", Units::Inches);
     let mut d = Decoder::new(cfg);
     d.expect_status(true);
@@ -157,6 +157,23 @@ fn status_record_is_kept_raw_only_when_expected() {
     d.push(ASCII_241);
     assert!(matches!(d.next_record(), Some(Record::Data(_))));
     assert_eq!(d.stats().garbage_bytes, STATUS_LEN as u64);
+}
+
+#[test]
+fn a_status_that_is_not_text_is_noise_unless_allowed() {
+    let mut raw = *b"21S03A000ISOTRAK2 \r\n ";
+    raw[7] = 0x9C;
+    for (text_status, want) in [(true, 0), (false, 1)] {
+        let cfg = DecoderConfig {
+            text_status,
+            ..config(Format::Ascii, "2,4,1", Units::Inches)
+        };
+        let mut d = Decoder::new(cfg);
+        d.expect_status(true);
+        d.push(&raw);
+        while d.next_record().is_some() {}
+        assert_eq!(d.stats().status_records, want);
+    }
 }
 
 const LISTS: [&str; 6] = ["2,4,1", "2,11,1", "2,11", "0,2,0,5,6,7,1", "4,1", "11"];

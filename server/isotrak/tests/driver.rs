@@ -8,7 +8,9 @@ use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use isotrak::codec::{Format, OrientationSource, OutputList, Units};
-use isotrak::driver::{Driver, DriverConfig, DriverStatus, ErrorReason, Mode, State, TimedSample};
+use isotrak::driver::{
+    Driver, DriverConfig, DriverStatus, ErrorReason, Mode, State, StatusHandle, TimedSample,
+};
 use isotrak::emulator::motion::STATION2;
 use isotrak::emulator::{Emulator, EmulatorConfig, Fault, Motion, SentRecord};
 use isotrak::pose;
@@ -101,8 +103,10 @@ fn starts_up_and_streams_ascii_quaternions_of_the_pour() {
         log.iter()
             .any(|r| close3(r.position_m, mid.sample.position_m, 0.0003))
     );
-    let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
-    assert!((45.0..75.0).contains(&s.rate_hz), "rate {}", s.rate_hz);
+    // The first window includes start-up, so wait for a settled one.
+    let s = wait_status(&driver, "a 60 Hz rate", |s| {
+        (50.0..70.0).contains(&s.rate_hz)
+    });
     assert_eq!((s.errors(), s.reconnects), (0, 0), "{s:?}");
     let t = Instant::now();
     driver.stop();
@@ -134,12 +138,10 @@ fn streams_binary_euler_in_centimetres_from_two_stations() {
         assert_eq!(s.sample.orientation_from, OrientationSource::Euler);
         assert!(pose::angle_between_deg(s.sample.orientation, STATION2.orientation) < 0.1);
     }
-    let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
-    assert!(
-        (45.0..75.0).contains(&s.rate_hz),
-        "two stations share 60 Hz: {}",
-        s.rate_hz
-    );
+    // Two stations share 60 Hz: 30 frames of two records each.
+    wait_status(&driver, "a 60 Hz rate", |s| {
+        (50.0..70.0).contains(&s.rate_hz)
+    });
 }
 
 #[test]
@@ -175,8 +177,9 @@ fn poll_mode_gets_records_at_the_poll_rate() {
     };
     let (driver, rx) = Driver::start(cfg).unwrap();
     take(&rx, 20);
-    let s = wait_status(&driver, "a rate", |s| s.rate_hz > 0.0);
-    assert!((15.0..25.0).contains(&s.rate_hz), "rate {}", s.rate_hz);
+    wait_status(&driver, "a 20 Hz rate", |s| {
+        (17.0..23.0).contains(&s.rate_hz)
+    });
 }
 
 #[test]
@@ -360,6 +363,7 @@ fn outage(fault: Fault, reason: fn(&ErrorReason) -> bool) {
     let (driver, rx) = Driver::start(config(&link)).unwrap();
     wait_status(&driver, "streaming", streaming);
     take(&rx, 10);
+    let history = StateRecorder::start(driver.handle());
     let t0 = Instant::now();
     emu.inject(fault.clone());
     let err = wait_status(
@@ -370,14 +374,63 @@ fn outage(fault: Fault, reason: fn(&ErrorReason) -> bool) {
     assert!(err.since >= t0);
     let back = wait_status(&driver, "recovery", |s| streaming(s) && s.since > err.since);
     take(&rx, 10);
+    let states = history.stop();
     println!(
-        "outage {fault:?}: error {:?} after {:?}, streaming again after {:?}, reconnects {}",
+        "outage {fault:?}: error {:?} after {:?}, streaming again after {:?}, reconnects {}; states {states:?}",
         err.state,
         err.since - t0,
         back.since - t0,
         back.reconnects
     );
     assert!(back.reconnects >= 1);
+    // Every state the driver passed through, in order: it says what it is doing.
+    let kinds: Vec<&str> = states
+        .iter()
+        .map(|s| match s {
+            State::Disconnected => "disconnected",
+            State::Initialising => "initialising",
+            State::Streaming => "streaming",
+            State::Error(_) => "error",
+        })
+        .collect();
+    assert_eq!(kinds.first(), Some(&"streaming"));
+    assert_eq!(kinds.last(), Some(&"streaming"));
+    let first_error = kinds
+        .iter()
+        .position(|k| *k == "error")
+        .expect("an error state");
+    assert!(kinds[first_error..].contains(&"initialising"), "{kinds:?}");
+    assert!(!kinds.contains(&"disconnected"), "{kinds:?}");
+}
+
+/// Samples a driver's state every millisecond on its own thread and keeps each change.
+struct StateRecorder {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Vec<State>>,
+}
+
+impl StateRecorder {
+    fn start(handle: StatusHandle) -> Self {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = stop.clone();
+        let thread = std::thread::spawn(move || {
+            let mut seen: Vec<State> = Vec::new();
+            while !flag.load(Ordering::Relaxed) {
+                let state = handle.get().state;
+                if seen.last() != Some(&state) {
+                    seen.push(state);
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            seen
+        });
+        StateRecorder { stop, thread }
+    }
+
+    fn stop(self) -> Vec<State> {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread.join().unwrap()
+    }
 }
 
 #[test]

@@ -16,6 +16,10 @@ pub struct DecoderConfig {
     /// Stations a record may name; anything else is garbage.
     pub stations: Vec<u8>,
     pub binary_scale: BinaryScale,
+    /// Accept a status record only if its 20 bytes after the `2` are text (printable ASCII,
+    /// CR, LF). Its inside is unknown, but FASTRAK's is text, and line noise almost never is:
+    /// without this, any `2` in noise would pass for an answer.
+    pub text_status: bool,
 }
 
 impl Default for DecoderConfig {
@@ -26,6 +30,7 @@ impl Default for DecoderConfig {
             units: Units::Inches,
             stations: vec![1, 2],
             binary_scale: BinaryScale::default(),
+            text_status: true,
         }
     }
 }
@@ -151,6 +156,10 @@ impl Decoder {
             let Some(raw) = rest.get(..STATUS_LEN) else {
                 return Ok(None);
             };
+            let text = |b: &u8| matches!(b, b' '..=b'~' | b'\r' | b'\n');
+            if self.config.text_status && !raw[1..].iter().all(text) {
+                return Err(Skip { bad: true });
+            }
             let mut status = StatusRecord {
                 raw: [0; STATUS_LEN],
             };

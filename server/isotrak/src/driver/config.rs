@@ -46,6 +46,9 @@ pub struct DriverConfig {
     /// Hemisphere vector sent to every station with `H`, if set.
     pub hemisphere: Option<[f64; 3]>,
     pub binary_scale: BinaryScale,
+    /// Status answers must be text (see `DecoderConfig::text_status`); turn off for a unit
+    /// whose status record turns out to hold binary bytes.
+    pub text_status: bool,
     /// 2 s: the open drivers' watchdog; ten times the slowest two-station frame period.
     pub silence_timeout: Duration,
     /// 1 s for a status answer; a live unit answers within milliseconds.
@@ -76,6 +79,7 @@ impl DriverConfig {
             stations: vec![1],
             hemisphere: None,
             binary_scale: BinaryScale::default(),
+            text_status: true,
             silence_timeout: Duration::from_secs(2),
             status_timeout: Duration::from_secs(1),
             reinit_delay: Duration::from_secs(2),
@@ -118,6 +122,7 @@ impl DriverConfig {
             units: self.units,
             stations: self.stations.clone(),
             binary_scale: self.binary_scale,
+            text_status: self.text_status,
         }
     }
 }

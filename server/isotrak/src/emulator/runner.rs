@@ -19,6 +19,8 @@ use crate::codec::command::REINIT;
 
 /// Longest wait on the master, so faults and the stop flag are seen promptly.
 const POLL: Duration = Duration::from_millis(5);
+/// Longest lag the record clock makes up for by sending missed records at once.
+const CATCH_UP: Duration = Duration::from_millis(100);
 /// Write timeout: when no client drains the pty, records are dropped rather than queued.
 const WRITE_TIMEOUT: Duration = Duration::from_millis(2);
 
@@ -124,7 +126,9 @@ impl Runner {
                     self.emit(&device, now, &mut timers, &mut rng);
                 }
                 next_emit += period;
-                if next_emit < now {
+                // A late turn sends the missed records back to back, as a unit's steady
+                // clock would have; only a long hiccup (a stopped process) resets the clock.
+                if next_emit + CATCH_UP < now {
                     next_emit = now + period;
                 }
             }
