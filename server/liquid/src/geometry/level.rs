@@ -23,7 +23,7 @@ impl Cavity {
         let extent = self.extent(up);
         let (lo, hi) = (extent.lo, extent.hi);
         let v = if v.is_nan() { 0.0 } else { v.min(self.volume) };
-        if !(hi > lo) || v <= 0.0 {
+        if hi.is_nan() || lo.is_nan() || hi <= lo || v <= 0.0 {
             return lo;
         }
         if v >= self.volume {
@@ -46,7 +46,7 @@ impl Cavity {
             }
             // Newton unless it would leave the bracket or is not halving the error fast enough.
             let newton_leaves = ((h - b) * slope - f) * ((h - a) * slope - f) > 0.0;
-            if newton_leaves || !(2.0 * f.abs() <= (last_step * slope).abs()) {
+            if newton_leaves || 2.0 * f.abs() > (last_step * slope).abs() {
                 last_step = step;
                 step = 0.5 * (b - a);
                 h = a + step;

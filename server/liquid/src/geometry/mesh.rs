@@ -83,7 +83,7 @@ impl Cavity {
             volume += v;
             moment += v * (a + b + c) / 4.0;
         }
-        if !(volume > DEGENERATE_AREA * size.powi(3)) {
+        if volume.is_nan() || volume <= DEGENERATE_AREA * size.powi(3) {
             return Err(MeshError::NotOutward {
                 signed_volume: volume,
             });
@@ -207,7 +207,7 @@ fn face_planes(
             let [a, b, c] = tri.map(|i| vertices[i as usize]);
             let cross = (b - a).cross(c - a);
             let area = 0.5 * cross.length();
-            if !(area > DEGENERATE_AREA * size * size) {
+            if area.is_nan() || area <= DEGENERATE_AREA * size * size {
                 return Err(MeshError::DegenerateFace { face: face as u32 });
             }
             let normal = cross / (2.0 * area);
@@ -273,7 +273,7 @@ fn mouth_polygon(
         weighted += cross.length() * (a + b + c) / 3.0;
     }
     let area = area_vector.length();
-    if !(area > DEGENERATE_AREA * size * size) {
+    if area.is_nan() || area <= DEGENERATE_AREA * size * size {
         // Mouth faces facing opposite ways cancel out: there is no single mouth plane.
         let face = mouth_faces[0];
         return Err(MeshError::NonPlanarMouth {

@@ -20,7 +20,7 @@ pub fn frustum(
     segments: u32,
 ) -> Result<Cavity, MeshError> {
     positive("frustum", &[("top radius", top_radius), ("height", height)])?;
-    if !(bottom_radius >= 0.0) {
+    if !bottom_radius.is_finite() || bottom_radius < 0.0 {
         return Err(bad(
             "frustum",
             format!("bottom radius must be >= 0 (got {bottom_radius})"),
@@ -71,7 +71,7 @@ pub fn cuboid(size: DVec3) -> Result<Cavity, MeshError> {
 /// up, its lowest point at the origin. `rings` bands from the bottom point to the rim.
 pub fn bowl(radius: f64, depth: f64, segments: u32, rings: u32) -> Result<Cavity, MeshError> {
     positive("bowl", &[("radius", radius), ("depth", depth)])?;
-    if !(depth < 2.0 * radius) {
+    if depth >= 2.0 * radius {
         return Err(bad(
             "bowl",
             format!("depth must be < 2·radius (got {depth} for radius {radius})"),
@@ -131,7 +131,7 @@ fn lathe_named(
                 format!("profile point {k} radius must be > 0 (got {r}; only the first may be 0)"),
             ));
         }
-        if k > 0 && !(y > profile[k - 1].1) {
+        if k > 0 && y <= profile[k - 1].1 {
             return Err(bad(
                 shape,
                 format!("profile heights must increase (point {k} at {y})"),

@@ -192,10 +192,10 @@ impl Table {
     fn volume_below(&self, up: DVec3, h: f64) -> f64 {
         let corners = self.corners(up);
         let (lo, hi) = self.range(&corners);
-        if !(h > lo) {
+        if h <= lo {
             return 0.0;
         }
-        if !(h < hi) {
+        if h >= hi {
             return self.full;
         }
         let x = (h - lo) / (hi - lo) * f64::from(self.levels - 1);
@@ -236,7 +236,7 @@ impl Table {
 fn encode(up: DVec3) -> (f64, f64) {
     let (x, y, z) = (up.x, up.z, up.y);
     let norm = x.abs() + y.abs() + z.abs();
-    if !(norm > 0.0) {
+    if norm.is_nan() || norm <= 0.0 {
         return (0.0, 0.0);
     }
     let (x, y, z) = (x / norm, y / norm, z / norm);
