@@ -24,6 +24,7 @@ fuzz_target!(|data: &[u8]| {
         } else {
             Units::Inches
         },
+        text_status: selector & 0x80 == 0,
         ..DecoderConfig::default()
     };
     let mut d = Decoder::new(cfg);

@@ -190,4 +190,18 @@ mod tests {
         assert!(parse(args("--bogus 1")).is_err());
         assert!(parse(args("--stations 3")).is_err());
     }
+
+    #[test]
+    fn loads_a_pose_file() {
+        let path = std::env::temp_dir().join(format!("isotrak-poses-{}.txt", std::process::id()));
+        std::fs::write(&path, "0 0.1 0 0 1 0 0 0\n1 0.2 0 0 0 1 0 0\n").unwrap();
+        let parsed = parse(["--poses".to_string(), path.to_string_lossy().into_owned()]);
+        std::fs::remove_file(&path).unwrap();
+        let Ok(Cli::Run(cfg)) = parsed else {
+            panic!("did not parse")
+        };
+        assert!(matches!(cfg.motion, Motion::Script(_)));
+        assert!((cfg.motion.pose(1, 0.0).position[0] - 0.1).abs() < 1e-12);
+        assert!(parse(args("--poses /nonexistent/poses.txt")).is_err());
+    }
 }
