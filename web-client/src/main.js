@@ -46,12 +46,17 @@ panel = new Panel(document.getElementById('panel'), document.getElementById('ban
 });
 
 let lastPanel = 0;
+let lastSync = 0;
 function loop(now) {
   interaction.tick(now);
   view.update(now);
   if (now - lastPanel > 200) {
     lastPanel = now;
     panel.refresh(now);
+  }
+  if (now - lastSync > 2000) {
+    lastSync = now;
+    panel.syncTaps();
   }
 }
 view.renderer.setAnimationLoop(loop);
@@ -71,6 +76,9 @@ function snapshot() {
     streamRate: state.streamRate,
     simRate: state.simRate,
     fps: view.fps,
+    framesDrawn: view.framesDrawn,
+    pixelRatio: view.renderer.getPixelRatio(),
+    quality: view.quality,
     particlesInStore: state.particles.count,
     particlesDrawn: view.particlesDrawn,
     displayTime: view.displayTime,
@@ -102,4 +110,6 @@ function snapshot() {
 }
 Object.defineProperty(window, 'pourlab', { get: snapshot, configurable: false, enumerable: true });
 // For tests: where a world point is on the screen (CSS pixels).
+window.__pourlabView = view;
+import * as THREE_ from 'three'; window.__THREE = THREE_;
 window.pourlabToScreen = (x, y, z) => view.toScreen(x, y, z);

@@ -128,6 +128,7 @@ export class Panel {
     this.help.textContent =
       'click a glass to grab · drag: move (shift: horizontal) · wheel while holding: tilt (shift+wheel: other axis) · right-drag on a glass: tilt both ways · elsewhere: orbit, pan, zoom';
     box.append(el('h2', {}, 'Taps'));
+    this.tapInputs = [];
     (hello.sources || []).forEach((src, i) => {
       const on = el('input', { type: 'checkbox' });
       on.checked = !!src.on;
@@ -139,6 +140,7 @@ export class Panel {
         if (this.connection.send(msg)) this.view.setTapOn(i, on.checked);
         setText(rateText, `${fmt(Number(rate.value), 0)} mL/s`);
       };
+      this.tapInputs.push({ id: src.id, index: i, on, rate, rateText });
       on.addEventListener('change', send);
       rate.addEventListener('input', () => setText(rateText, `${fmt(Number(rate.value), 0)} mL/s`));
       rate.addEventListener('change', send);
@@ -155,6 +157,23 @@ export class Panel {
     this.sceneBox = el('div', { class: 'scene' });
     box.append(this.sceneBox);
     this.loadScenes(hello);
+  }
+
+  /** Taps' on/rate are not in the frames: read them from /api/state now and then. */
+  async syncTaps() {
+    if (!this.tapInputs || !this.tapInputs.length || !this.state.connected) return;
+    const res = await this.api.request('GET', '/api/state');
+    if (!res.ok || !Array.isArray(res.data?.sources)) return;
+    for (const t of this.tapInputs) {
+      const s = res.data.sources.find((x) => x.id === t.id);
+      if (!s) continue;
+      if (document.activeElement !== t.on) t.on.checked = !!s.on;
+      if (document.activeElement !== t.rate && Number.isFinite(s.rate_ml_per_s)) {
+        t.rate.value = String(s.rate_ml_per_s);
+        setText(t.rateText, `${fmt(s.rate_ml_per_s, 0)} mL/s`);
+      }
+      this.view.setTapOn(t.index, !!s.on);
+    }
   }
 
   async simAction(what) {

@@ -191,7 +191,8 @@ function layoutOk(dv, bytes) {
 }
 
 function measureRates(state, now) {
-  if (state.rateWindowStart === 0 || state.frames === 1) {
+  if (state.rateWindowStart === 0 || state.frames === 1 || state.frames === 30) {
+    // The first frames after a connect arrive in a burst (page start-up): measure after them.
     state.rateWindowStart = now;
     state.rateWindowFrames = 0;
     state.rateWindowStep = state.step;
@@ -200,7 +201,7 @@ function measureRates(state, now) {
   }
   state.rateWindowFrames++;
   const elapsed = now - state.rateWindowStart;
-  if (elapsed >= 1000) {
+  if (elapsed >= 2000) {
     state.streamRate = (state.rateWindowFrames * 1000) / elapsed;
     state.simRate = ((state.step - state.rateWindowStep) * 1000) / elapsed;
     state.simSpeed = (state.time - state.rateWindowTime) / (elapsed / 1000);

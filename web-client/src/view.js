@@ -55,7 +55,7 @@ export class View {
 
     const scene = new THREE.Scene();
     scene.background = new THREE.Color(0xe4ebf2);
-    scene.fog = new THREE.Fog(0xe4ebf2, 4, 12);
+    if (high) scene.fog = new THREE.Fog(0xe4ebf2, 4, 12);
     this.scene = scene;
     // A soft studio environment for reflections on glass, chrome and water.
     const pmrem = new THREE.PMREMGenerator(renderer);
@@ -80,6 +80,8 @@ export class View {
     scene.add(this.particles);
     this.particlesDrawn = 0;
     this.displayTime = 0;
+    /** Display frames drawn with a world in them (tests wait for a few). */
+    this.framesDrawn = 0;
 
     this.controls = null; // created by main after its own pointer listeners (see interaction.js)
     this.sceneKey = '';
@@ -152,11 +154,14 @@ export class View {
     tex.colorSpace = THREE.SRGBColorSpace;
     tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
     tex.repeat.set(size / 0.4, size / 0.4); // one tile = 40 cm, lines every 10 cm
-    tex.anisotropy = 4;
-    const plane = new THREE.Mesh(
-      new THREE.PlaneGeometry(size, size),
-      new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 }),
-    );
+    tex.anisotropy = this.quality === 'low' ? 1 : 4;
+    // The floor fills most of the screen: on a software renderer its shading is most of the
+    // frame's cost, so it gets the cheap Lambert model there.
+    const material =
+      this.quality === 'low'
+        ? new THREE.MeshLambertMaterial({ map: tex })
+        : new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 });
+    const plane = new THREE.Mesh(new THREE.PlaneGeometry(size, size), material);
     plane.rotation.x = -Math.PI / 2;
     plane.receiveShadow = true;
     group.add(plane);
@@ -474,27 +479,47 @@ export class View {
     const center = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3());
     const radius = Math.max(0.15, 0.5 * size.length());
-    const dist = (radius / Math.sin((this.camera.fov * Math.PI) / 360)) * 1.0;
-    const dir = new THREE.Vector3(0.42, 0.5, 1).normalize();
-    this.camera.position.copy(center).addScaledVector(dir, dist);
+    // Look a little below the middle (the containers matter more than the tap's column), then
+    // pull back until every corner of the contents projects inside the frame with a margin.
+    const target = center.clone();
+    target.y = box.min.y + 0.42 * size.y;
+    const dir = new THREE.Vector3(0.3, 0.42, 1).normalize();
+    const cam = this.camera;
+    const corner = new THREE.Vector3();
+    let dist = radius * 0.5;
+    for (let iter = 0; iter < 60; iter++) {
+      cam.position.copy(target).addScaledVector(dir, dist);
+      cam.lookAt(target);
+      cam.updateMatrixWorld(true);
+      let worst = 0;
+      for (let i = 0; i < 8; i++) {
+        corner.set(i & 1 ? box.max.x : box.min.x, i & 2 ? box.max.y : box.min.y, i & 4 ? box.max.z : box.min.z);
+        corner.project(cam);
+        worst = Math.max(worst, Math.abs(corner.x), Math.abs(corner.y));
+      }
+      if (worst < 0.8) break;
+      dist *= 1.06;
+    }
     this.camera.near = Math.max(0.005, dist / 100);
     this.camera.far = dist * 30;
     this.camera.updateProjectionMatrix();
     if (this.controls) {
-      this.controls.target.copy(center);
+      this.controls.target.copy(target);
       this.controls.update();
     } else {
-      this.camera.lookAt(center);
+      this.camera.lookAt(target);
     }
-    this.scene.fog.near = dist * 3;
-    this.scene.fog.far = dist * 12;
+    if (this.scene.fog) {
+      this.scene.fog.near = dist * 3;
+      this.scene.fog.far = dist * 12;
+    }
     const s = Math.max(0.6, radius * 2.5);
-    const cam = this.sun.shadow.camera;
-    cam.left = -s;
-    cam.right = s;
-    cam.top = s;
-    cam.bottom = -s;
-    cam.updateProjectionMatrix();
+    const shadowCam = this.sun.shadow.camera;
+    shadowCam.left = -s;
+    shadowCam.right = s;
+    shadowCam.top = s;
+    shadowCam.bottom = -s;
+    shadowCam.updateProjectionMatrix();
     this.sun.target.position.copy(center);
     this.sun.position.copy(center).add(new THREE.Vector3(1.2, 2.4, 1.6));
   }
@@ -516,6 +541,7 @@ export class View {
         this.fit();
       }
       this.updateParticles(now);
+      this.framesDrawn++;
     } else {
       this.particles.geometry.setDrawRange(0, 0);
       this.particlesDrawn = 0;
@@ -632,6 +658,20 @@ export class View {
       this.fps = (this.fpsFrames * 1000) / elapsed;
       this.fpsFrames = 0;
       this.fpsStart = now;
+      this.adaptResolution();
+    }
+  }
+
+  /** Software rendering: trade resolution for frame rate (between 0.5 and 1 pixel ratio). */
+  adaptResolution() {
+    if (this.quality !== 'low') return;
+    const r = this.renderer.getPixelRatio();
+    let next = r;
+    if (this.fps < 20 && r > 0.5) next = Math.max(0.5, r - 0.125);
+    else if (this.fps > 45 && r < 1) next = Math.min(1, r + 0.125);
+    if (next !== r) {
+      this.renderer.setPixelRatio(next);
+      this.resize();
     }
   }
 
