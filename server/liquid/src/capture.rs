@@ -1,7 +1,7 @@
 //! Moving particles over a step: capture through a mouth (eqs. 2.6-2.7), deflection off an
 //! outer wall, and removal below the ground. The particle's path over the step is tested in
 //! each container's moving frame, so fast tilts and fast streams cannot tunnel.
-//! Owns the broad phase; volumes change only by whole particles here.
+//! Volumes change only by whole particles here.
 
 use crate::World;
 use crate::events::ParticleEvent;
@@ -18,19 +18,6 @@ const WALL_CLEARANCE_M: f64 = 5e-4;
 /// edge at this speed, as liquid would run off.
 const RUN_OFF_SPEED_M_PER_S: f64 = 0.1;
 
-/// Per-step buffers, sized once for the scene's containers.
-#[derive(Clone, Debug)]
-pub(crate) struct Scratch {
-    /// Each container's world box swept over the step: the broad phase.
-    swept: Vec<(DVec3, DVec3)>,
-}
-
-impl Scratch {
-    pub(crate) fn new(containers: usize) -> Scratch {
-        Scratch { swept: vec![(DVec3::ZERO, DVec3::ZERO); containers] }
-    }
-}
-
 fn sphere_box(sphere: Sphere) -> (DVec3, DVec3) {
     (sphere.center - DVec3::splat(sphere.radius), sphere.center + DVec3::splat(sphere.radius))
 }
@@ -40,8 +27,8 @@ enum Hit {
     Wall { container: usize, t: f64, face: u32 },
 }
 
-/// Advances every particle from `start` to `end`; returns how many landed (spilled).
-pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 {
+/// Each container's world box swept over the step, into the broad phase.
+fn fill_grid(world: &mut World) {
     for (c, container) in world.containers.iter().enumerate() {
         let before = Sphere {
             center: container.pose_before.to_world(container.cavity.bounding_sphere().center),
@@ -49,8 +36,45 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
         };
         let (a_min, a_max) = sphere_box(before);
         let (b_min, b_max) = sphere_box(container.derived.sphere);
-        world.scratch.swept[c] = (a_min.min(b_min), a_max.max(b_max));
+        world.grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
     }
+    world.grid.rebuild();
+}
+
+/// The first face the particle's path crosses among the containers near it, tested in each
+/// container's moving frame: from its pose at the start of the step to its pose at the end.
+fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Option<Hit> {
+    let origin = world.particles.origin[i];
+    let in_grace = end - world.particles.t0[i] < RECAPTURE_GRACE_S;
+    let containers = &world.containers;
+    let mut best: Option<(f64, Hit)> = None;
+    world.grid.for_each_near(a.min(b), a.max(b), |c| {
+        if in_grace && origin == c as u32 {
+            return;
+        }
+        let container = &containers[c];
+        let a_local = container.pose_before.to_local(a);
+        let b_local = container.pose.to_local(b);
+        let hit = match container.cavity.segment_entry(a_local, b_local) {
+            Some(entry) if entry.through_mouth => Some((entry.t, Hit::Mouth { container: c })),
+            Some(entry) => Some((entry.t, Hit::Wall { container: c, t: entry.t, face: entry.face })),
+            // Inside without crossing a face this step (the container jumped onto it): it is
+            // in the liquid's space, so it joins the liquid.
+            None if container.cavity.contains(b_local) => Some((1.0, Hit::Mouth { container: c })),
+            None => None,
+        };
+        if let Some((t, hit)) = hit
+            && best.as_ref().is_none_or(|(best_t, _)| t < *best_t)
+        {
+            best = Some((t, hit));
+        }
+    });
+    best.map(|(_, hit)| hit)
+}
+
+/// Advances every particle from `start` to `end`; returns how many landed (spilled).
+pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 {
+    fill_grid(world);
     let gravity = world.gravity;
     let per_particle_ml = 1.0 / world.particles_per_ml;
     let mut spilled = 0;
@@ -58,50 +82,23 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
     while i < world.particles.len() {
         let from_time = start.max(world.particles.t0[i]);
         let a = world.particles.position_at(i, from_time, gravity);
-        let b = world.particles.position_at(i, end, gravity);
-        let origin = world.particles.origin[i];
-        let in_grace = end - world.particles.t0[i] < RECAPTURE_GRACE_S;
-        let (seg_min, seg_max) = (a.min(b), a.max(b));
-        let mut best: Option<(f64, Hit)> = None;
-        for (c, container) in world.containers.iter().enumerate() {
-            let (box_min, box_max) = world.scratch.swept[c];
-            if seg_max.cmplt(box_min).any() || seg_min.cmpgt(box_max).any() {
-                continue;
-            }
-            if in_grace && origin == c as u32 {
-                continue;
-            }
-            let a_local = container.pose_before.to_local(a);
-            let b_local = container.pose.to_local(b);
-            let hit = match container.cavity.segment_entry(a_local, b_local) {
-                Some(entry) if entry.through_mouth => Some((entry.t, Hit::Mouth { container: c })),
-                Some(entry) => Some((entry.t, Hit::Wall { container: c, t: entry.t, face: entry.face })),
-                // Already inside without crossing a face this step (it started inside after a
-                // teleport of the container): it is in the liquid's space, so it joins it.
-                None if container.cavity.contains(b_local) => Some((1.0, Hit::Mouth { container: c })),
-                None => None,
-            };
-            if let Some((t, hit)) = hit
-                && best.as_ref().is_none_or(|(best_t, _)| t < *best_t)
-            {
-                best = Some((t, hit));
-            }
-        }
-        match best {
-            Some((_, Hit::Mouth { container })) => {
+        let mut b = world.particles.position_at(i, end, gravity);
+        match first_hit(world, i, a, b, end) {
+            Some(Hit::Mouth { container }) => {
                 let id = world.particles.id[i];
                 world.containers[container].volume_ml += per_particle_ml;
                 world.events.push(ParticleEvent::Captured { id, container: container as u32 });
                 world.particles.swap_remove(i);
                 continue;
             }
-            Some((_, Hit::Wall { container, t, face })) => {
+            Some(Hit::Wall { container, t, face }) => {
                 deflect(world, i, container, from_time, end, t, face);
                 world.report.deflections += 1;
+                b = world.particles.p0[i];
             }
             None => {}
         }
-        if world.particles.position_at(i, end, gravity).y < world.ground_y {
+        if b.y < world.ground_y {
             let id = world.particles.id[i];
             world.events.push(ParticleEvent::Landed { id });
             world.particles.swap_remove(i);

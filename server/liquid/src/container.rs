@@ -26,6 +26,11 @@ pub struct Container {
     /// note): still counted as the container's until it makes up a particle.
     pub(crate) outflow_carry_ml: f64,
     pub(crate) derived: Derived,
+    /// Whether the pose changed in the current step: unchanged containers keep F and V_m.
+    pub(crate) moved: bool,
+    /// The volume the surface was last derived from alone (no dipping), so that a container
+    /// at rest with unchanged liquid does not solve for its level again.
+    level_of_volume: Option<f64>,
 }
 
 /// What the step computes from pose and volume; valid after each step.
@@ -66,6 +71,8 @@ impl Container {
             pose_target: pose,
             volume_ml,
             outflow_carry_ml: 0.0,
+            moved: true,
+            level_of_volume: None,
             derived: Derived {
                 up_local: DVec3::Y,
                 outflow_local: DVec3::ZERO,
@@ -191,6 +198,10 @@ impl Container {
 
     /// Sets the surface height: `known` when an interaction solved it, else from the volume.
     pub(crate) fn derive_level(&mut self, known: Option<f64>) {
+        if known.is_none() && !self.moved && self.level_of_volume == Some(self.volume_ml) {
+            return;
+        }
+        self.level_of_volume = if known.is_none() { Some(self.volume_ml) } else { None };
         self.derived.surface_y = if self.volume_ml <= 0.0 {
             None
         } else {

@@ -13,6 +13,7 @@ pub mod scene;
 pub use geometry::{Cavity, MeshError};
 pub use pose::Pose;
 
+mod broad_phase;
 mod build;
 mod capture;
 mod container;

@@ -2,6 +2,7 @@
 //! Owns the order of a step and the ledger; the rules themselves live in `capture`,
 //! `dipping` and `outflow`. Inputs arrive as plain values between steps.
 
+use crate::broad_phase::Grid;
 use crate::build::{self, check_scene};
 use crate::container::Container;
 use crate::events::ParticleEvent;
@@ -75,7 +76,7 @@ pub struct World {
     counts: Counts,
     initial_ml: f64,
     pub(crate) report: StepReport,
-    pub(crate) scratch: capture::Scratch,
+    pub(crate) grid: Grid,
     pub(crate) dipping: dipping::Scratch,
 }
 
@@ -116,7 +117,7 @@ impl World {
             counts: Counts::default(),
             initial_ml,
             report: StepReport::default(),
-            scratch: capture::Scratch::new(count),
+            grid: Grid::new(count),
             dipping: dipping::Scratch::new(count),
         };
         world.settle_levels();
@@ -209,8 +210,11 @@ impl World {
         let end = start + self.dt;
         for container in &mut self.containers {
             container.pose_before = container.pose;
+            container.moved = container.pose_target != container.pose;
             container.pose = container.pose_target;
-            container.derive_pose();
+            if container.moved {
+                container.derive_pose();
+            }
         }
         self.emit_from_sources(start);
         let spilled = capture::advance_particles(self, start, end);

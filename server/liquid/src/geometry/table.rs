@@ -207,28 +207,26 @@ impl Table {
     fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
         let corners = self.corners(up);
         let (lo, hi) = self.range(&corners);
-        let v = if v.is_nan() {
-            0.0
-        } else {
-            v.clamp(0.0, self.full)
-        };
-        // Largest sample j with volume(j) <= v, by bisection over the samples.
-        let (mut a, mut b) = (0usize, self.levels as usize - 1);
+        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, self.full) };
+        let s: f64 = corners.iter().map(|&(n, w)| w * self.row_level(n, v)).sum();
+        lo + (hi - lo) * s
+    }
+
+    /// Normalised level at which node `n`'s row reaches volume `v`: bisection over the row's
+    /// samples, then the linear piece's exact inverse.
+    fn row_level(&self, n: usize, v: f64) -> f64 {
+        let row = &self.volume[n * self.levels as usize..(n + 1) * self.levels as usize];
+        let (mut a, mut b) = (0usize, row.len() - 1);
         while b - a > 1 {
             let mid = (a + b) / 2;
-            if self.sample(&corners, mid) <= v {
+            if row[mid] <= v {
                 a = mid;
             } else {
                 b = mid;
             }
         }
-        let (va, vb) = (self.sample(&corners, a), self.sample(&corners, b));
-        let t = if vb > va {
-            ((v - va) / (vb - va)).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        lo + (hi - lo) * (a as f64 + t) / f64::from(self.levels - 1)
+        let t = if row[b] > row[a] { ((v - row[a]) / (row[b] - row[a])).clamp(0.0, 1.0) } else { 0.0 };
+        (a as f64 + t) / (row.len() - 1) as f64
     }
 }
 
