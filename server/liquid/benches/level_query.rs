@@ -65,7 +65,7 @@ fn main() {
         let faces = cavity.triangles().len();
         let exact = time_per_query(&qs, |up, v| cavity.level_for_volume(up, v));
         println!("| {name} | {faces} | exact | - | {exact:.2?} | 0 | 0 |");
-        for (side, levels) in [(9, 33), (17, 65), (33, 129), (33, 257), (65, 257)] {
+        for (side, levels) in [(9, 33), (17, 65), (33, 65), (33, 129), (65, 65)] {
             let start = Instant::now();
             let model = LevelModel::table(cavity, side, levels);
             let build = start.elapsed();
@@ -76,14 +76,16 @@ fn main() {
                 "| {name} | {faces} | table {side}×{side} dirs × {levels} levels | {build:.2?} | {per:.2?} | {error:.4} | {measured:.4} |"
             );
         }
-        let start = Instant::now();
-        let chosen = LevelModel::choose(cavity, 1e-4);
-        println!(
-            "| {name} | {faces} | choose(0.1 mm) → {:?} | {:.2?} | - | - | {:.4} |",
-            chosen.method(),
-            start.elapsed(),
-            chosen.measured_error_m() * 1e3
-        );
+        for budget_mm in [1.0, 0.1] {
+            let start = Instant::now();
+            let chosen = LevelModel::choose(cavity, budget_mm * 1e-3);
+            println!(
+                "| {name} | {faces} | choose({budget_mm} mm) → {:?} | {:.2?} | - | - | {:.4} |",
+                chosen.method(),
+                start.elapsed(),
+                chosen.measured_error_m() * 1e3
+            );
+        }
     }
     for segments in [8, 16, 32, 64, 128] {
         let cup = cylinder(0.04, 0.1, segments).unwrap();

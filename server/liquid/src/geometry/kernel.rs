@@ -65,11 +65,13 @@ impl Sweep {
             self.bottom[f] = h[0].min(h[1]).min(h[2]);
             self.top[f] = h[0].max(h[1]).max(h[2]);
         }
+        // Neighbouring directions order the faces almost alike: the adaptive stable sort starts
+        // from the previous direction's order and finishes in near-linear time.
         let (top, bottom) = (&self.top, &self.bottom);
         self.by_top
-            .sort_unstable_by(|&a, &b| top[a as usize].total_cmp(&top[b as usize]));
+            .sort_by(|&a, &b| top[a as usize].total_cmp(&top[b as usize]));
         self.by_bottom
-            .sort_unstable_by(|&a, &b| bottom[a as usize].total_cmp(&bottom[b as usize]));
+            .sort_by(|&a, &b| bottom[a as usize].total_cmp(&bottom[b as usize]));
         for (k, &f) in self.by_top.iter().enumerate() {
             self.prefix_det[k + 1] = self.prefix_det[k] + self.det[f as usize];
             self.prefix_normal[k + 1] = self.prefix_normal[k] + self.normal_sum[f as usize];

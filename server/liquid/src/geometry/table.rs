@@ -18,14 +18,17 @@ use super::Cavity;
 use super::kernel::Sweep;
 
 /// Containers with at most this many faces use the exact kernel. Measured by
-/// `benches/level_query.rs`: an exact `level_for_volume` on a 64-face cylinder costs about 2 µs,
-/// so even dozens of containers at a 1 kHz step cost a few percent of a core; above that the
-/// cost grows linearly with faces while a table query stays about 0.1 µs.
+/// `benches/level_query.rs` (release, 2 shared cores): an exact `level_for_volume` costs about
+/// 2 µs at 16 faces and 5-10 µs at 64, affordable for a handful of containers at a 1 kHz step,
+/// and it grows linearly (about 0.2 ms at 2,000 faces) while a table query stays near 0.1 µs.
+/// Tables also converge slowly on few-faced containers: the volume-level relation has kinks
+/// wherever a face turns level, which a coarse direction grid smooths into millimetre errors.
 pub const EXACT_FACE_LIMIT: usize = 64;
 
 /// Table resolutions tried by [`LevelModel::choose`], coarse to fine: (grid side, levels).
-/// The finest builds in about a second for a 2,000-face container.
-const RESOLUTIONS: [(u32, u32); 4] = [(9, 33), (17, 65), (33, 129), (33, 257)];
+/// Direction spacing dominates the error (more levels beyond 65 barely help); the finest builds
+/// in a few seconds for a 2,000-face container.
+const RESOLUTIONS: [(u32, u32); 4] = [(9, 33), (17, 65), (33, 65), (65, 65)];
 
 /// How a container answers level and volume queries: the exact kernel or a table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -207,26 +210,28 @@ impl Table {
     fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
         let corners = self.corners(up);
         let (lo, hi) = self.range(&corners);
-        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, self.full) };
-        let s: f64 = corners.iter().map(|&(n, w)| w * self.row_level(n, v)).sum();
-        lo + (hi - lo) * s
-    }
-
-    /// Normalised level at which node `n`'s row reaches volume `v`: bisection over the row's
-    /// samples, then the linear piece's exact inverse.
-    fn row_level(&self, n: usize, v: f64) -> f64 {
-        let row = &self.volume[n * self.levels as usize..(n + 1) * self.levels as usize];
-        let (mut a, mut b) = (0usize, row.len() - 1);
+        let v = if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(0.0, self.full)
+        };
+        // Largest sample j with volume(j) <= v, by bisection over the samples.
+        let (mut a, mut b) = (0usize, self.levels as usize - 1);
         while b - a > 1 {
             let mid = (a + b) / 2;
-            if row[mid] <= v {
+            if self.sample(&corners, mid) <= v {
                 a = mid;
             } else {
                 b = mid;
             }
         }
-        let t = if row[b] > row[a] { ((v - row[a]) / (row[b] - row[a])).clamp(0.0, 1.0) } else { 0.0 };
-        (a as f64 + t) / (row.len() - 1) as f64
+        let (va, vb) = (self.sample(&corners, a), self.sample(&corners, b));
+        let t = if vb > va {
+            ((v - va) / (vb - va)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        lo + (hi - lo) * (a as f64 + t) / f64::from(self.levels - 1)
     }
 }
 
