@@ -12,25 +12,42 @@ fn small_cup(id: &str, position: DVec3, movable: bool) -> ContainerSpec {
     ContainerSpec {
         id: id.into(),
         movable,
-        shape: Shape::Cylinder { radius: 0.04, height: 0.1, segments: 4 },
+        shape: Shape::Cylinder {
+            radius: 0.04,
+            height: 0.1,
+            segments: 4,
+        },
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml: 0.0,
     }
 }
 
 fn tap(position: DVec3, rate_ml_per_s: f64) -> SourceSpec {
-    SourceSpec { id: "tap".into(), position, velocity: DVec3::ZERO, rate_ml_per_s, on: true }
+    SourceSpec {
+        id: "tap".into(),
+        position,
+        velocity: DVec3::ZERO,
+        rate_ml_per_s,
+        on: true,
+    }
 }
 
 /// Steps per second over at least `duration` after `warm_up` steps, moving container
 /// `moving` (if any) along a slow tilt so that pouring and capture both happen.
-fn steps_per_second(scene: &Scene, warm_up: usize, duration: Duration, moving: Option<usize>) -> (f64, usize) {
+fn steps_per_second(
+    scene: &Scene,
+    warm_up: usize,
+    duration: Duration,
+    moving: Option<usize>,
+) -> (f64, usize) {
     let mut world = World::new(scene).expect("bench scene is valid");
     let drive = |world: &mut World, step: u64| {
         if let Some(index) = moving {
             let theta = 60.0 * ((step as f64) * 1e-3).sin().abs();
             let position = world.containers()[index].pose().position;
-            world.set_pose(index, Pose::from_tilt_deg(position, theta, 0.0, 0.0)).expect("movable");
+            world
+                .set_pose(index, Pose::from_tilt_deg(position, theta, 0.0, 0.0))
+                .expect("movable");
         }
         world.step();
     };
@@ -46,7 +63,10 @@ fn steps_per_second(scene: &Scene, warm_up: usize, duration: Duration, moving: O
         }
     }
     black_box(world.ledger());
-    (steps as f64 / start.elapsed().as_secs_f64(), world.particles().len())
+    (
+        steps as f64 / start.elapsed().as_secs_f64(),
+        world.particles().len(),
+    )
 }
 
 fn thesis_scene() -> Scene {
@@ -67,9 +87,14 @@ fn main() {
     println!("## The thesis's scene (section 5)\n");
     println!("| scene | faces per container | steps/s | particles in flight | thesis |");
     println!("|---|---|---|---|---|");
-    let faces = World::new(&thesis_scene()).unwrap().containers()[0].cavity().triangles().len();
+    let faces = World::new(&thesis_scene()).unwrap().containers()[0]
+        .cavity()
+        .triangles()
+        .len();
     let (rate, particles) = steps_per_second(&thesis_scene(), 2_000, duration, Some(1));
-    println!("| tap 1 mL/step, fixed + moving cup | {faces} | {rate:.0} | {particles} | 850 fps (C, 1.8 GHz Opteron, rendering included) |");
+    println!(
+        "| tap 1 mL/step, fixed + moving cup | {faces} | {rate:.0} | {particles} | 850 fps (C, 1.8 GHz Opteron, rendering included) |"
+    );
 
     println!("\n## Scaling with particles in flight (one cup beside the stream)\n");
     println!("| particles in flight | steps/s | µs per step | ns per particle-step |");
@@ -85,7 +110,10 @@ fn main() {
         };
         let (rate, particles) = steps_per_second(&scene, 1_100, duration, None);
         let micros = 1e6 / rate;
-        println!("| {particles} | {rate:.0} | {micros:.1} | {:.1} |", micros * 1e3 / particles as f64);
+        println!(
+            "| {particles} | {rate:.0} | {micros:.1} | {:.1} |",
+            micros * 1e3 / particles as f64
+        );
     }
 
     println!("\n## Scaling with containers (a 10 mL/s tap into the first, the first tilting)\n");
@@ -95,14 +123,25 @@ fn main() {
         let containers = (0..count)
             .map(|i| {
                 let (row, col) = ((i / 10) as f64, (i % 10) as f64);
-                let mut cup = small_cup(&format!("cup{i}"), DVec3::new(col * 0.2, 0.5, row * 0.2), true);
+                let mut cup = small_cup(
+                    &format!("cup{i}"),
+                    DVec3::new(col * 0.2, 0.5, row * 0.2),
+                    true,
+                );
                 cup.volume_ml = 100.0;
                 cup
             })
             .collect();
-        let scene = Scene { containers, sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)], ..Scene::default() };
+        let scene = Scene {
+            containers,
+            sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
+            ..Scene::default()
+        };
         let (rate, _) = steps_per_second(&scene, 1_000, duration, Some(0));
         let micros = 1e6 / rate;
-        println!("| {count} | {rate:.0} | {micros:.2} | {:.3} |", micros / count as f64);
+        println!(
+            "| {count} | {rate:.0} | {micros:.2} | {:.3} |",
+            micros / count as f64
+        );
     }
 }

@@ -105,7 +105,10 @@ impl Grid {
                 for slot in self.cell_start[cell]..self.cell_start[cell + 1] {
                     let b = self.entries[slot as usize] as usize;
                     let (box_lo, box_hi) = self.boxes[b];
-                    if self.visited[b] == self.query || hi.cmplt(box_lo).any() || lo.cmpgt(box_hi).any() {
+                    if self.visited[b] == self.query
+                        || hi.cmplt(box_lo).any()
+                        || lo.cmpgt(box_hi).any()
+                    {
                         continue;
                     }
                     self.visited[b] = self.query;
@@ -146,11 +149,37 @@ mod tests {
             grid.set_box(i, at - DVec3::splat(0.05), at + DVec3::splat(0.05));
         }
         grid.rebuild();
-        assert_eq!(near(&mut grid, DVec3::splat(-0.01), DVec3::splat(0.01)), vec![0]);
-        assert_eq!(near(&mut grid, DVec3::new(0.1, -1.0, -1.0), DVec3::new(0.3, 1.0, 0.1)), vec![1]);
-        assert_eq!(near(&mut grid, DVec3::new(-1.0, -1.0, -1.0), DVec3::new(5.0, 1.0, 0.01)).len(), 10);
+        assert_eq!(
+            near(&mut grid, DVec3::splat(-0.01), DVec3::splat(0.01)),
+            vec![0]
+        );
+        assert_eq!(
+            near(
+                &mut grid,
+                DVec3::new(0.1, -1.0, -1.0),
+                DVec3::new(0.3, 1.0, 0.1)
+            ),
+            vec![1]
+        );
+        assert_eq!(
+            near(
+                &mut grid,
+                DVec3::new(-1.0, -1.0, -1.0),
+                DVec3::new(5.0, 1.0, 0.01)
+            )
+            .len(),
+            10
+        );
         assert!(near(&mut grid, DVec3::splat(5.0), DVec3::splat(6.0)).is_empty());
-        assert!(near(&mut grid, DVec3::new(0.1, -1.0, 0.1), DVec3::new(0.1, 1.0, 0.1)).is_empty(), "between boxes");
+        assert!(
+            near(
+                &mut grid,
+                DVec3::new(0.1, -1.0, 0.1),
+                DVec3::new(0.1, 1.0, 0.1)
+            )
+            .is_empty(),
+            "between boxes"
+        );
     }
 
     #[test]
@@ -158,7 +187,9 @@ mod tests {
         let mut grid = Grid::new(50);
         let mut seed = 12345u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut boxes = Vec::new();

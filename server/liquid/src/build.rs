@@ -18,21 +18,35 @@ pub const MAX_SOURCE_RATE_ML_PER_S: f64 = 1e5;
 pub const DEFAULT_SEGMENTS: u32 = 32;
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SceneError {
-    SceneError::InvalidNumber { field: field.into(), reason: reason.into() }
+    SceneError::InvalidNumber {
+        field: field.into(),
+        reason: reason.into(),
+    }
 }
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, SceneError> {
-    if value.is_finite() { Ok(value) } else { Err(invalid(field, format!("{value} is not a finite number"))) }
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(invalid(field, format!("{value} is not a finite number")))
+    }
 }
 
 fn finite_vec(field: &str, v: DVec3) -> Result<DVec3, SceneError> {
-    if v.is_finite() { Ok(v) } else { Err(invalid(field, format!("{v} has a non-finite component"))) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(field, format!("{v} has a non-finite component")))
+    }
 }
 
 fn in_range(field: &str, value: f64, low: f64, high: f64) -> Result<f64, SceneError> {
     finite(field, value)?;
     if value < low || value > high {
-        return Err(invalid(field, format!("{value} is outside [{low}, {high}]")));
+        return Err(invalid(
+            field,
+            format!("{value} is outside [{low}, {high}]"),
+        ));
     }
     Ok(value)
 }
@@ -42,11 +56,17 @@ fn in_range(field: &str, value: f64, low: f64, high: f64) -> Result<f64, SceneEr
 /// since poses arrive every step.
 pub(crate) fn checked_pose(field: &str, pose: Pose) -> Result<Pose, SceneError> {
     if !pose.position.is_finite() {
-        return Err(invalid(format!("{field}.position"), format!("{} has a non-finite component", pose.position)));
+        return Err(invalid(
+            format!("{field}.position"),
+            format!("{} has a non-finite component", pose.position),
+        ));
     }
     let q = pose.orientation;
     if !q.is_finite() {
-        return Err(invalid(format!("{field}.orientation"), "has a non-finite component"));
+        return Err(invalid(
+            format!("{field}.orientation"),
+            "has a non-finite component",
+        ));
     }
     let length = q.length();
     if length < 1e-6 {
@@ -55,7 +75,10 @@ pub(crate) fn checked_pose(field: &str, pose: Pose) -> Result<Pose, SceneError> 
             format!("has length {length}, which cannot be normalised"),
         ));
     }
-    Ok(Pose { position: pose.position, orientation: q / length })
+    Ok(Pose {
+        position: pose.position,
+        orientation: q / length,
+    })
 }
 
 /// Checks the world-wide numbers of a scene.
@@ -65,24 +88,49 @@ pub(crate) fn check_scene(scene: &Scene) -> Result<(), SceneError> {
     finite("ground_y", scene.ground_y)?;
     in_range("dt", scene.dt, 1e-6, 0.1)?;
     in_range("jitter_m_per_s", scene.jitter_m_per_s, 0.0, 10.0)?;
-    in_range("level_error_budget_mm", scene.level_error_budget_mm, 1e-6, 1e3)?;
-    if let OutflowLaw::Weir { discharge_coefficient } = scene.outflow {
-        in_range("outflow.discharge_coefficient", discharge_coefficient, 1e-3, 10.0)?;
+    in_range(
+        "level_error_budget_mm",
+        scene.level_error_budget_mm,
+        1e-6,
+        1e3,
+    )?;
+    if let OutflowLaw::Weir {
+        discharge_coefficient,
+    } = scene.outflow
+    {
+        in_range(
+            "outflow.discharge_coefficient",
+            discharge_coefficient,
+            1e-3,
+            10.0,
+        )?;
     }
     if scene.containers.len() > MAX_CONTAINERS {
-        return Err(SceneError::TooMany { kind: "container", limit: MAX_CONTAINERS });
+        return Err(SceneError::TooMany {
+            kind: "container",
+            limit: MAX_CONTAINERS,
+        });
     }
     if scene.sources.len() > MAX_SOURCES {
-        return Err(SceneError::TooMany { kind: "source", limit: MAX_SOURCES });
+        return Err(SceneError::TooMany {
+            kind: "source",
+            limit: MAX_SOURCES,
+        });
     }
     for (i, a) in scene.containers.iter().enumerate() {
         if scene.containers[..i].iter().any(|b| b.id == a.id) {
-            return Err(SceneError::DuplicateId { kind: "container", id: a.id.clone() });
+            return Err(SceneError::DuplicateId {
+                kind: "container",
+                id: a.id.clone(),
+            });
         }
     }
     for (i, a) in scene.sources.iter().enumerate() {
         if scene.sources[..i].iter().any(|b| b.id == a.id) {
-            return Err(SceneError::DuplicateId { kind: "source", id: a.id.clone() });
+            return Err(SceneError::DuplicateId {
+                kind: "source",
+                id: a.id.clone(),
+            });
         }
     }
     Ok(())
@@ -94,7 +142,12 @@ pub(crate) fn build_source(index: usize, spec: &SourceSpec) -> Result<Source, Sc
         id: spec.id.clone(),
         position: finite_vec(&field("position"), spec.position)?,
         velocity: finite_vec(&field("velocity"), spec.velocity)?,
-        rate_ml_per_s: in_range(&field("rate_ml_per_s"), spec.rate_ml_per_s, 0.0, MAX_SOURCE_RATE_ML_PER_S)?,
+        rate_ml_per_s: in_range(
+            &field("rate_ml_per_s"),
+            spec.rate_ml_per_s,
+            0.0,
+            MAX_SOURCE_RATE_ML_PER_S,
+        )?,
         on: spec.on,
         carry_particles: 0.0,
     })
@@ -102,26 +155,53 @@ pub(crate) fn build_source(index: usize, spec: &SourceSpec) -> Result<Source, Sc
 
 pub(crate) fn build_cavity(shape: &Shape) -> Result<Cavity, MeshError> {
     match shape {
-        Shape::Cylinder { radius, height, segments } => shapes::cylinder(*radius, *height, *segments),
-        Shape::Frustum { bottom_radius, top_radius, height, segments } => {
-            shapes::frustum(*bottom_radius, *top_radius, *height, *segments)
-        }
+        Shape::Cylinder {
+            radius,
+            height,
+            segments,
+        } => shapes::cylinder(*radius, *height, *segments),
+        Shape::Frustum {
+            bottom_radius,
+            top_radius,
+            height,
+            segments,
+        } => shapes::frustum(*bottom_radius, *top_radius, *height, *segments),
         Shape::Box { size } => shapes::cuboid(*size),
-        Shape::Bowl { radius, depth, segments, rings } => shapes::bowl(*radius, *depth, *segments, *rings),
+        Shape::Bowl {
+            radius,
+            depth,
+            segments,
+            rings,
+        } => shapes::bowl(*radius, *depth, *segments, *rings),
         Shape::Lathe { profile, segments } => shapes::lathe(profile, *segments),
-        Shape::Mesh { vertices, triangles, mouth } => {
-            Cavity::new(vertices.clone(), triangles.clone(), mouth.clone(), true)
-        }
+        Shape::Mesh {
+            vertices,
+            triangles,
+            mouth,
+        } => Cavity::new(vertices.clone(), triangles.clone(), mouth.clone(), true),
     }
 }
 
-pub(crate) fn build_container(index: usize, spec: &ContainerSpec, budget_m: f64) -> Result<Container, SceneError> {
+pub(crate) fn build_container(
+    index: usize,
+    spec: &ContainerSpec,
+    budget_m: f64,
+) -> Result<Container, SceneError> {
     let field = |name: &str| format!("containers[{index}].{name}");
     let pose = checked_pose(&field("pose"), spec.pose)?;
-    let cavity = build_cavity(&spec.shape)
-        .map_err(|error| SceneError::Shape { container: spec.id.clone(), error })?;
+    let cavity = build_cavity(&spec.shape).map_err(|error| SceneError::Shape {
+        container: spec.id.clone(),
+        error,
+    })?;
     let capacity_ml = cavity.volume() * crate::container::ML_PER_M3;
     let volume_ml = in_range(&field("volume_ml"), spec.volume_ml, 0.0, capacity_ml)?;
     let level_model = LevelModel::choose(&cavity, budget_m);
-    Ok(Container::new(spec.id.clone(), spec.movable, cavity, level_model, pose, volume_ml))
+    Ok(Container::new(
+        spec.id.clone(),
+        spec.movable,
+        cavity,
+        level_model,
+        pose,
+        volume_ml,
+    ))
 }

@@ -19,7 +19,10 @@ const WALL_CLEARANCE_M: f64 = 5e-4;
 const RUN_OFF_SPEED_M_PER_S: f64 = 0.1;
 
 fn sphere_box(sphere: Sphere) -> (DVec3, DVec3) {
-    (sphere.center - DVec3::splat(sphere.radius), sphere.center + DVec3::splat(sphere.radius))
+    (
+        sphere.center - DVec3::splat(sphere.radius),
+        sphere.center + DVec3::splat(sphere.radius),
+    )
 }
 
 enum Hit {
@@ -31,7 +34,9 @@ enum Hit {
 fn fill_grid(world: &mut World) {
     for (c, container) in world.containers.iter().enumerate() {
         let before = Sphere {
-            center: container.pose_before.to_world(container.cavity.bounding_sphere().center),
+            center: container
+                .pose_before
+                .to_world(container.cavity.bounding_sphere().center),
             radius: container.derived.sphere.radius,
         };
         let (a_min, a_max) = sphere_box(before);
@@ -57,7 +62,14 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
         let b_local = container.pose.to_local(b);
         let hit = match container.cavity.segment_entry(a_local, b_local) {
             Some(entry) if entry.through_mouth => Some((entry.t, Hit::Mouth { container: c })),
-            Some(entry) => Some((entry.t, Hit::Wall { container: c, t: entry.t, face: entry.face })),
+            Some(entry) => Some((
+                entry.t,
+                Hit::Wall {
+                    container: c,
+                    t: entry.t,
+                    face: entry.face,
+                },
+            )),
             // Inside without crossing a face this step (the container jumped onto it): it is
             // in the liquid's space, so it joins the liquid.
             None if container.cavity.contains(b_local) => Some((1.0, Hit::Mouth { container: c })),
@@ -87,7 +99,10 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
             Some(Hit::Mouth { container }) => {
                 let id = world.particles.id[i];
                 world.containers[container].volume_ml += per_particle_ml;
-                world.events.push(ParticleEvent::Captured { id, container: container as u32 });
+                world.events.push(ParticleEvent::Captured {
+                    id,
+                    container: container as u32,
+                });
                 world.particles.swap_remove(i);
                 continue;
             }
@@ -116,8 +131,12 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
 fn deflect(world: &mut World, i: usize, c: usize, from_time: f64, end: f64, t: f64, face: u32) {
     let container = &world.containers[c];
     let gravity = world.gravity;
-    let a_local = container.pose_before.to_local(world.particles.position_at(i, from_time, gravity));
-    let b_local = container.pose.to_local(world.particles.position_at(i, end, gravity));
+    let a_local = container
+        .pose_before
+        .to_local(world.particles.position_at(i, from_time, gravity));
+    let b_local = container
+        .pose
+        .to_local(world.particles.position_at(i, end, gravity));
     let contact_local = a_local + (b_local - a_local) * t;
     let normal = container.pose.orientation * container.cavity.face_planes()[face as usize].normal;
     let hit_time = from_time + (end - from_time) * t;
@@ -137,5 +156,10 @@ fn deflect(world: &mut World, i: usize, c: usize, from_time: f64, end: f64, t: f
     world.particles.p0[i] = p0;
     world.particles.v0[i] = v0;
     world.particles.t0[i] = end;
-    world.events.push(ParticleEvent::Emitted { id, p0, v0, t0: end });
+    world.events.push(ParticleEvent::Emitted {
+        id,
+        p0,
+        v0,
+        t0: end,
+    });
 }

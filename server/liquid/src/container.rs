@@ -79,7 +79,10 @@ impl Container {
                 outflow_world: DVec3::ZERO,
                 max_volume_ml: 0.0,
                 surface_y: None,
-                sphere: Sphere { center: DVec3::ZERO, radius: 0.0 },
+                sphere: Sphere {
+                    center: DVec3::ZERO,
+                    radius: 0.0,
+                },
                 bottom_y: 0.0,
                 lowest_world: DVec3::ZERO,
             },
@@ -133,7 +136,8 @@ impl Container {
         out.clear();
         if let Some(y) = self.derived.surface_y {
             let local_h = y - self.pose.position.y;
-            self.cavity.section_polygon(self.derived.up_local, local_h, out);
+            self.cavity
+                .section_polygon(self.derived.up_local, local_h, out);
             for p in out.iter_mut() {
                 *p = self.pose.to_world(*p);
             }
@@ -152,7 +156,9 @@ impl Container {
     /// Volume (mL) of the cavity below world height `world_y` at the current pose.
     pub(crate) fn volume_below_world(&self, world_y: f64) -> f64 {
         let h = self.local_height(world_y);
-        self.level_model.volume_below(&self.cavity, self.derived.up_local, h) * ML_PER_M3
+        self.level_model
+            .volume_below(&self.cavity, self.derived.up_local, h)
+            * ML_PER_M3
     }
 
     /// World height of the surface that `volume_ml` of liquid would have (eq. 2.3).
@@ -177,10 +183,10 @@ impl Container {
             .copied()
             .min_by(|a, b| up_local.dot(*a).total_cmp(&up_local.dot(*b)))
             .unwrap_or(DVec3::ZERO);
-        let max_volume_ml = self
-            .level_model
-            .volume_below(&self.cavity, up_local, up_local.dot(outflow_local))
-            * ML_PER_M3;
+        let max_volume_ml =
+            self.level_model
+                .volume_below(&self.cavity, up_local, up_local.dot(outflow_local))
+                * ML_PER_M3;
         self.derived = Derived {
             up_local,
             outflow_local,
@@ -201,7 +207,11 @@ impl Container {
         if known.is_none() && !self.moved && self.level_of_volume == Some(self.volume_ml) {
             return;
         }
-        self.level_of_volume = if known.is_none() { Some(self.volume_ml) } else { None };
+        self.level_of_volume = if known.is_none() {
+            Some(self.volume_ml)
+        } else {
+            None
+        };
         self.derived.surface_y = if self.volume_ml <= 0.0 {
             None
         } else {

@@ -18,7 +18,10 @@ pub(crate) struct Scratch {
 
 impl Scratch {
     pub(crate) fn new(containers: usize) -> Scratch {
-        Scratch { host_of: vec![NO_HOST; containers], is_host: vec![false; containers] }
+        Scratch {
+            host_of: vec![NO_HOST; containers],
+            is_host: vec![false; containers],
+        }
     }
 
     pub(crate) fn is_host(&self, i: usize) -> bool {
@@ -47,7 +50,9 @@ fn assign_hosts(containers: &[Container], scratch: &mut Scratch) {
     for (i, dipped) in containers.iter().enumerate() {
         let lowest = dipped.lowest_point_world();
         for (j, host) in containers.iter().enumerate() {
-            let Some(surface_y) = host.derived.surface_y else { continue };
+            let Some(surface_y) = host.derived.surface_y else {
+                continue;
+            };
             if i == j || dipped.derived.bottom_y >= surface_y || scratch.host_of[j] == i as u32 {
                 continue;
             }
@@ -66,7 +71,12 @@ fn assign_hosts(containers: &[Container], scratch: &mut Scratch) {
 
 /// Σ U_2j (eq. 2.9) at the world height `y`: the volume of every container dipped into
 /// `host` below `y`, by eq. 2.12 with the thesis's V⁺ = V (walls of no thickness).
-pub(crate) fn displacement_ml(containers: &[Container], scratch: &Scratch, host: usize, y: f64) -> f64 {
+pub(crate) fn displacement_ml(
+    containers: &[Container],
+    scratch: &Scratch,
+    host: usize,
+    y: f64,
+) -> f64 {
     if !scratch.is_host[host] {
         return 0.0;
     }
@@ -87,7 +97,8 @@ pub(crate) fn displacement_ml(containers: &[Container], scratch: &Scratch, host:
 pub(crate) fn host_surface_y(containers: &[Container], scratch: &Scratch, host: usize) -> f64 {
     let c = &containers[host];
     let target = c.volume_ml;
-    let f = |y: f64| c.volume_below_world(y) - displacement_ml(containers, scratch, host, y) - target;
+    let f =
+        |y: f64| c.volume_below_world(y) - displacement_ml(containers, scratch, host, y) - target;
     let (low, high) = c.cavity.height_range(c.derived.up_local);
     let (mut a, mut b) = (c.pose.position.y + low, c.pose.position.y + high);
     let (mut fa, mut fb) = (f(a), f(b));

@@ -7,7 +7,12 @@ use glam::DVec3;
 pub enum ParticleEvent {
     /// A particle started a parabola: from a source, out of a container, or off a wall.
     /// A deflected particle keeps its id and starts a new parabola.
-    Emitted { id: u64, p0: DVec3, v0: DVec3, t0: f64 },
+    Emitted {
+        id: u64,
+        p0: DVec3,
+        v0: DVec3,
+        t0: f64,
+    },
     /// Captured through a container's mouth (index into `World::containers`).
     Captured { id: u64, container: u32 },
     /// Fell below the ground and was removed (spilled).

@@ -14,7 +14,13 @@ pub struct Ledger {
 }
 
 impl Ledger {
-    pub(crate) fn new(initial_ml: f64, emitted_ml: f64, in_containers_ml: f64, in_flight_ml: f64, spilled_ml: f64) -> Ledger {
+    pub(crate) fn new(
+        initial_ml: f64,
+        emitted_ml: f64,
+        in_containers_ml: f64,
+        in_flight_ml: f64,
+        spilled_ml: f64,
+    ) -> Ledger {
         Ledger {
             initial_ml,
             emitted_ml,

@@ -26,10 +26,10 @@ mod rng;
 mod source;
 mod world;
 
+pub use build::{DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES};
 pub use container::{Container, ML_PER_M3};
 pub use events::ParticleEvent;
 pub use ledger::Ledger;
 pub use scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
 pub use source::Source;
-pub use build::{DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES};
 pub use world::{InputError, MAX_PARTICLES, StepReport, World};

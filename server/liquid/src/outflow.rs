@@ -24,14 +24,17 @@ pub(crate) fn pour(world: &mut World, end: f64) {
         }
         let released = match world.outflow {
             OutflowLaw::Instant => excess,
-            OutflowLaw::Weir { discharge_coefficient } => {
+            OutflowLaw::Weir {
+                discharge_coefficient,
+            } => {
                 let surface_y = if world.dipping.is_host(c) {
                     dipping::host_surface_y(&world.containers, &world.dipping, c)
                 } else {
                     container.level_world(container.volume_ml)
                 };
                 let head = (surface_y - outflow_y).max(0.0);
-                let rate_ml_per_s = weir_rate_m3_per_s(container, discharge_coefficient, gravity, head) * ML_PER_M3;
+                let rate_ml_per_s =
+                    weir_rate_m3_per_s(container, discharge_coefficient, gravity, head) * ML_PER_M3;
                 excess.min(rate_ml_per_s * world.dt)
             }
         }

@@ -81,7 +81,13 @@ mod tests {
     fn closed_form_matches_verlet_eq_2_1() {
         let g = DVec3::new(0.0, -9.81, 0.0);
         let mut store = Particles::default();
-        store.push(0, DVec3::new(0.1, 1.0, 0.0), DVec3::new(0.5, 0.2, -0.1), 0.0, NO_ORIGIN);
+        store.push(
+            0,
+            DVec3::new(0.1, 1.0, 0.0),
+            DVec3::new(0.5, 0.2, -0.1),
+            0.0,
+            NO_ORIGIN,
+        );
         let dt = 1e-3;
         let mut before = store.position_at(0, -dt, g);
         let mut now = store.position_at(0, 0.0, g);

@@ -12,10 +12,16 @@ pub struct Pose {
 }
 
 impl Pose {
-    pub const IDENTITY: Pose = Pose { position: DVec3::ZERO, orientation: DQuat::IDENTITY };
+    pub const IDENTITY: Pose = Pose {
+        position: DVec3::ZERO,
+        orientation: DQuat::IDENTITY,
+    };
 
     pub fn new(position: DVec3, orientation: DQuat) -> Pose {
-        Pose { position, orientation }
+        Pose {
+            position,
+            orientation,
+        }
     }
 
     /// The thesis's tilt (section 2): φ about X_C, then θ about Z_C, with ψ a spin about the
@@ -24,7 +30,10 @@ impl Pose {
         let spin = DQuat::from_rotation_y(psi.to_radians());
         let about_x = DQuat::from_rotation_x(phi.to_radians());
         let about_z = DQuat::from_rotation_z(theta.to_radians());
-        Pose { position, orientation: about_z * about_x * spin }
+        Pose {
+            position,
+            orientation: about_z * about_x * spin,
+        }
     }
 
     pub fn to_world(&self, local: DVec3) -> DVec3 {

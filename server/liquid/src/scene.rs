@@ -17,19 +17,44 @@ pub enum OutflowLaw {
 
 impl OutflowLaw {
     /// 0.62 is the textbook discharge coefficient of a sharp-crested weir.
-    pub const DEFAULT_WEIR: OutflowLaw = OutflowLaw::Weir { discharge_coefficient: 0.62 };
+    pub const DEFAULT_WEIR: OutflowLaw = OutflowLaw::Weir {
+        discharge_coefficient: 0.62,
+    };
 }
 
 /// A container's shape, in its local frame: origin at the centre of the base, +y its axis,
 /// the mouth at the top. Lengths in metres.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Cylinder { radius: f64, height: f64, segments: u32 },
-    Frustum { bottom_radius: f64, top_radius: f64, height: f64, segments: u32 },
-    Box { size: DVec3 },
-    Bowl { radius: f64, depth: f64, segments: u32, rings: u32 },
-    Lathe { profile: Vec<(f64, f64)>, segments: u32 },
-    Mesh { vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>, mouth: Vec<u32> },
+    Cylinder {
+        radius: f64,
+        height: f64,
+        segments: u32,
+    },
+    Frustum {
+        bottom_radius: f64,
+        top_radius: f64,
+        height: f64,
+        segments: u32,
+    },
+    Box {
+        size: DVec3,
+    },
+    Bowl {
+        radius: f64,
+        depth: f64,
+        segments: u32,
+        rings: u32,
+    },
+    Lathe {
+        profile: Vec<(f64, f64)>,
+        segments: u32,
+    },
+    Mesh {
+        vertices: Vec<DVec3>,
+        triangles: Vec<[u32; 3]>,
+        mouth: Vec<u32>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -98,11 +123,23 @@ impl Default for Scene {
 #[derive(Clone, Debug, PartialEq)]
 pub enum SceneError {
     /// A number that must be finite (and in range) is not: `field` names it.
-    InvalidNumber { field: String, reason: String },
-    DuplicateId { kind: &'static str, id: String },
-    Shape { container: String, error: crate::MeshError },
+    InvalidNumber {
+        field: String,
+        reason: String,
+    },
+    DuplicateId {
+        kind: &'static str,
+        id: String,
+    },
+    Shape {
+        container: String,
+        error: crate::MeshError,
+    },
     /// More than `limit` of something (containers, sources) for one world.
-    TooMany { kind: &'static str, limit: usize },
+    TooMany {
+        kind: &'static str,
+        limit: usize,
+    },
 }
 
 impl std::fmt::Display for SceneError {

@@ -168,7 +168,10 @@ impl World {
     /// Where the container goes in the next step. Refused (world unchanged) for an unknown
     /// index, a fixed container, or a pose that is not finite or cannot be normalised.
     pub fn set_pose(&mut self, index: usize, pose: Pose) -> Result<(), InputError> {
-        let container = self.containers.get_mut(index).ok_or(InputError::UnknownContainer(index))?;
+        let container = self
+            .containers
+            .get_mut(index)
+            .ok_or(InputError::UnknownContainer(index))?;
         if !container.movable {
             return Err(InputError::Fixed(container.id.clone()));
         }
@@ -178,12 +181,25 @@ impl World {
     }
 
     /// Turns a tap on or off and sets its rate (mL/s).
-    pub fn set_source(&mut self, index: usize, on: bool, rate_ml_per_s: f64) -> Result<(), InputError> {
-        let source = self.sources.get_mut(index).ok_or(InputError::UnknownSource(index))?;
-        if !rate_ml_per_s.is_finite() || !(0.0..=build::MAX_SOURCE_RATE_ML_PER_S).contains(&rate_ml_per_s) {
+    pub fn set_source(
+        &mut self,
+        index: usize,
+        on: bool,
+        rate_ml_per_s: f64,
+    ) -> Result<(), InputError> {
+        let source = self
+            .sources
+            .get_mut(index)
+            .ok_or(InputError::UnknownSource(index))?;
+        if !rate_ml_per_s.is_finite()
+            || !(0.0..=build::MAX_SOURCE_RATE_ML_PER_S).contains(&rate_ml_per_s)
+        {
             return Err(InputError::Invalid(SceneError::InvalidNumber {
                 field: "rate_ml_per_s".into(),
-                reason: format!("{rate_ml_per_s} is outside [0, {}]", build::MAX_SOURCE_RATE_ML_PER_S),
+                reason: format!(
+                    "{rate_ml_per_s} is outside [0, {}]",
+                    build::MAX_SOURCE_RATE_ML_PER_S
+                ),
             }));
         }
         source.on = on;
@@ -224,7 +240,11 @@ impl World {
         self.settle_levels();
         self.time = end;
         self.steps += 1;
-        debug_assert!(self.ledger().balances(), "ledger out of balance: {:?}", self.ledger());
+        debug_assert!(
+            self.ledger().balances(),
+            "ledger out of balance: {:?}",
+            self.ledger()
+        );
     }
 
     fn emit_from_sources(&mut self, start: f64) {

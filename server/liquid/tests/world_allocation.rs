@@ -36,7 +36,7 @@ fn step_and_pose_input_do_not_allocate_after_warm_up() {
     let movable = 1;
     let at = DVec3::new(0.05, 0.62, 0.0);
     // Warm up through everything the measured phase does: capture, deflection, pouring.
-    let mut drive = |world: &mut World, steps: usize| {
+    let drive = |world: &mut World, steps: usize| {
         for step in 0..steps {
             let theta = (step % 2_000) as f64 * 0.06;
             world.set_pose(movable, tilt(at, theta)).unwrap();
@@ -47,6 +47,9 @@ fn step_and_pose_input_do_not_allocate_after_warm_up() {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     drive(&mut world, 4_000);
     let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
-    assert_eq!(allocations, 0, "{allocations} allocations in 4,000 steps after warm-up");
+    assert_eq!(
+        allocations, 0,
+        "{allocations} allocations in 4,000 steps after warm-up"
+    );
     assert!(world.ledger().emitted_ml > 0.0 && world.report().deflections > 0);
 }

@@ -13,7 +13,10 @@ fn a_tap_fills_the_cup_below_it_at_the_tap_rate() {
     run(&mut world, 3_000);
     // 60 mL/s for 3 s, less what is still falling (0.4 m of fall takes ~0.29 s).
     let got = volume(&world, "fixed");
-    assert!((got - 60.0 * (3.0 - 0.286)).abs() < 3.0, "fixed cup holds {got} mL");
+    assert!(
+        (got - 60.0 * (3.0 - 0.286)).abs() < 3.0,
+        "fixed cup holds {got} mL"
+    );
     assert_eq!(volume(&world, "movable"), 0.0);
 }
 
@@ -38,16 +41,26 @@ fn a_cup_moving_at_ten_metres_a_second_through_a_stream_lets_nothing_through_its
     let mut x = -0.5;
     while x < 0.5 {
         x += speed * world.dt();
-        world.set_pose(movable, Pose::new(DVec3::new(x, y, 0.0), DQuat::IDENTITY)).unwrap();
+        world
+            .set_pose(movable, Pose::new(DVec3::new(x, y, 0.0), DQuat::IDENTITY))
+            .unwrap();
         world.step();
         assert_balanced(&world);
         let cup = &world.containers()[movable];
         for i in 0..world.particles().len() {
-            let p = world.particles().position_at(i, world.time(), world.gravity());
-            assert!(!cup.cavity().contains(cup.pose().to_local(p)), "particle {i} inside the moving cup's wall at {p}");
+            let p = world
+                .particles()
+                .position_at(i, world.time(), world.gravity());
+            assert!(
+                !cup.cavity().contains(cup.pose().to_local(p)),
+                "particle {i} inside the moving cup's wall at {p}"
+            );
         }
     }
-    assert!(world.report().deflections > 0, "the stream hit the cup's side");
+    assert!(
+        world.report().deflections > 0,
+        "the stream hit the cup's side"
+    );
 }
 
 #[test]
@@ -56,18 +69,31 @@ fn a_full_flip_in_one_step_under_the_tap_lets_nothing_through_the_base() {
     let at = DVec3::new(0.0, 0.65, 0.0);
     world.set_pose(1, Pose::new(at, DQuat::IDENTITY)).unwrap();
     run(&mut world, 1_000);
-    assert!(volume(&world, "movable") > 10.0, "the movable cup caught the stream first");
-    world.set_pose(1, tilt(at + DVec3::new(0.0, 0.1, 0.0), 180.0)).unwrap();
+    assert!(
+        volume(&world, "movable") > 10.0,
+        "the movable cup caught the stream first"
+    );
+    world
+        .set_pose(1, tilt(at + DVec3::new(0.0, 0.1, 0.0), 180.0))
+        .unwrap();
     for _ in 0..500 {
         world.step();
         assert_balanced(&world);
         let cup = &world.containers()[1];
         for i in 0..world.particles().len() {
-            let p = world.particles().position_at(i, world.time(), world.gravity());
-            assert!(!cup.cavity().contains(cup.pose().to_local(p)), "particle inside the flipped cup's wall");
+            let p = world
+                .particles()
+                .position_at(i, world.time(), world.gravity());
+            assert!(
+                !cup.cavity().contains(cup.pose().to_local(p)),
+                "particle inside the flipped cup's wall"
+            );
         }
     }
-    assert!(volume(&world, "movable") < 0.1, "the flipped cup emptied but for a particle's remainder");
+    assert!(
+        volume(&world, "movable") < 0.1,
+        "the flipped cup emptied but for a particle's remainder"
+    );
 }
 
 #[test]
@@ -78,9 +104,18 @@ fn a_stream_on_an_upturned_base_runs_off_instead_of_piling_up() {
         OutflowLaw::Instant,
     ))
     .unwrap();
-    world.set_pose(0, tilt(DVec3::new(0.0, 0.6, 0.0), 180.0)).unwrap();
+    world
+        .set_pose(0, tilt(DVec3::new(0.0, 0.6, 0.0), 180.0))
+        .unwrap();
     run(&mut world, 5_000);
-    assert_eq!(volume(&world, "cup"), 0.0, "an upturned cup catches nothing");
+    assert_eq!(
+        volume(&world, "cup"),
+        0.0,
+        "an upturned cup catches nothing"
+    );
     let ledger = world.ledger();
-    assert!(ledger.spilled_ml > 0.8 * ledger.emitted_ml - 30.0, "the stream reaches the ground: {ledger:?}");
+    assert!(
+        ledger.spilled_ml > 0.8 * ledger.emitted_ml - 30.0,
+        "the stream reaches the ground: {ledger:?}"
+    );
 }

@@ -23,15 +23,26 @@ fn polygon_factor(world: &World) -> f64 {
 fn instant_law_keeps_exactly_the_maximum_volume_after_one_step() {
     for theta in [5.0, 20.0, 45.0] {
         let position = DVec3::new(0.0, 0.5, 0.0);
-        let mut world = World::new(&scene(vec![cup("cup", position, 495.0, true)], vec![], OutflowLaw::Instant)).unwrap();
+        let mut world = World::new(&scene(
+            vec![cup("cup", position, 495.0, true)],
+            vec![],
+            OutflowLaw::Instant,
+        ))
+        .unwrap();
         world.set_pose(0, tilt(position, theta)).unwrap();
         world.step();
         let kept = volume(&world, "cup");
         let expected = cylinder_kept_ml(theta) * polygon_factor(&world);
-        assert!((kept - expected).abs() < 0.01 * expected, "θ={theta}: kept {kept} mL, closed form {expected} mL");
+        assert!(
+            (kept - expected).abs() < 0.01 * expected,
+            "θ={theta}: kept {kept} mL, closed form {expected} mL"
+        );
         let remainder = 1.0 / world.particles_per_ml();
         let excess = kept - world.containers()[0].max_volume_ml();
-        assert!((0.0..remainder).contains(&excess), "V = V_m after eq. 2.19, but for the carried remainder: {excess}");
+        assert!(
+            (0.0..remainder).contains(&excess),
+            "V = V_m after eq. 2.19, but for the carried remainder: {excess}"
+        );
         assert_balanced(&world);
     }
 }
@@ -39,22 +50,41 @@ fn instant_law_keeps_exactly_the_maximum_volume_after_one_step() {
 #[test]
 fn weir_law_pours_over_time_and_approaches_the_same_volume() {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let mut world = World::new(&scene(vec![cup("cup", position, 450.0, true)], vec![], OutflowLaw::DEFAULT_WEIR)).unwrap();
+    let mut world = World::new(&scene(
+        vec![cup("cup", position, 450.0, true)],
+        vec![],
+        OutflowLaw::DEFAULT_WEIR,
+    ))
+    .unwrap();
     world.set_pose(0, tilt(position, 30.0)).unwrap();
     world.step();
     let after_one_step = volume(&world, "cup");
-    assert!(after_one_step > 400.0, "a weir does not empty in one step: {after_one_step} mL left");
+    assert!(
+        after_one_step > 400.0,
+        "a weir does not empty in one step: {after_one_step} mL left"
+    );
     run(&mut world, 10_000);
     let kept = volume(&world, "cup");
     let expected = cylinder_kept_ml(30.0) * polygon_factor(&world);
-    assert!(kept >= expected - 1e-6, "never below V_m: {kept} < {expected}");
-    assert!(kept - expected < 0.02 * expected, "settles near V_m after 10 s: {kept} vs {expected}");
+    assert!(
+        kept >= expected - 1e-6,
+        "never below V_m: {kept} < {expected}"
+    );
+    assert!(
+        kept - expected < 0.02 * expected,
+        "settles near V_m after 10 s: {kept} vs {expected}"
+    );
 }
 
 #[test]
 fn weir_law_empties_a_flipped_cup_over_a_plausible_time() {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let mut world = World::new(&scene(vec![cup("cup", position, 400.0, true)], vec![], OutflowLaw::DEFAULT_WEIR)).unwrap();
+    let mut world = World::new(&scene(
+        vec![cup("cup", position, 400.0, true)],
+        vec![],
+        OutflowLaw::DEFAULT_WEIR,
+    ))
+    .unwrap();
     world.set_pose(0, tilt(position, 180.0)).unwrap();
     let mut steps_to_empty = None;
     for step in 1..=5_000 {
@@ -73,18 +103,34 @@ fn weir_law_empties_a_flipped_cup_over_a_plausible_time() {
 #[test]
 fn instant_law_empties_a_flipped_cup_in_one_step() {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let mut world = World::new(&scene(vec![cup("cup", position, 400.0, true)], vec![], OutflowLaw::Instant)).unwrap();
+    let mut world = World::new(&scene(
+        vec![cup("cup", position, 400.0, true)],
+        vec![],
+        OutflowLaw::Instant,
+    ))
+    .unwrap();
     world.set_pose(0, tilt(position, 180.0)).unwrap();
     world.step();
-    assert!(volume(&world, "cup") < 0.1 + 1e-9, "only the sub-particle remainder may stay");
-    assert!(world.particles().len() >= 3_999, "400 mL at N = 10 became particles");
+    assert!(
+        volume(&world, "cup") < 0.1 + 1e-9,
+        "only the sub-particle remainder may stay"
+    );
+    assert!(
+        world.particles().len() >= 3_999,
+        "400 mL at N = 10 became particles"
+    );
     assert_balanced(&world);
 }
 
 #[test]
 fn poured_particles_start_at_the_outflow_point_with_the_containers_velocity() {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let mut world = World::new(&scene(vec![cup("cup", position, 480.0, true)], vec![], OutflowLaw::Instant)).unwrap();
+    let mut world = World::new(&scene(
+        vec![cup("cup", position, 480.0, true)],
+        vec![],
+        OutflowLaw::Instant,
+    ))
+    .unwrap();
     world.set_pose(0, tilt(position, 40.0)).unwrap();
     world.step();
     let f = world.containers()[0].outflow_point();
@@ -99,7 +145,12 @@ fn poured_particles_start_at_the_outflow_point_with_the_containers_velocity() {
 #[test]
 fn poured_liquid_is_not_recaptured_by_its_own_mouth() {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let mut world = World::new(&scene(vec![cup("cup", position, 480.0, true)], vec![], OutflowLaw::DEFAULT_WEIR)).unwrap();
+    let mut world = World::new(&scene(
+        vec![cup("cup", position, 480.0, true)],
+        vec![],
+        OutflowLaw::DEFAULT_WEIR,
+    ))
+    .unwrap();
     world.set_pose(0, tilt(position, 60.0)).unwrap();
     run(&mut world, 3_000);
     let captured_back = world
@@ -108,7 +159,10 @@ fn poured_liquid_is_not_recaptured_by_its_own_mouth() {
         .any(|e| matches!(e, liquid::ParticleEvent::Captured { container: 0, .. }));
     assert!(!captured_back);
     let ledger = world.ledger();
-    assert!(ledger.spilled_ml > 100.0, "what was poured reached the ground: {ledger:?}");
+    assert!(
+        ledger.spilled_ml > 100.0,
+        "what was poured reached the ground: {ledger:?}"
+    );
 }
 
 #[test]
@@ -116,7 +170,10 @@ fn pouring_from_cup_to_cup_moves_liquid_between_them() {
     let source_at = DVec3::new(0.0, 0.3, 0.0);
     let target_at = DVec3::new(0.1, 0.0, 0.0);
     let mut world = World::new(&scene(
-        vec![cup("from", source_at, 450.0, true), cup("to", target_at, 0.0, false)],
+        vec![
+            cup("from", source_at, 450.0, true),
+            cup("to", target_at, 0.0, false),
+        ],
         vec![],
         OutflowLaw::DEFAULT_WEIR,
     ))
@@ -125,6 +182,9 @@ fn pouring_from_cup_to_cup_moves_liquid_between_them() {
     world.set_pose(0, tilt(source_at, -70.0)).unwrap();
     run(&mut world, 4_000);
     let received = volume(&world, "to");
-    assert!(received > 100.0, "the lower cup caught the pour: {received} mL");
+    assert!(
+        received > 100.0,
+        "the lower cup caught the pour: {received} mL"
+    );
     assert_balanced(&world);
 }

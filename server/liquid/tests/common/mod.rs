@@ -11,18 +11,37 @@ pub fn cup(id: &str, position: DVec3, volume_ml: f64, movable: bool) -> Containe
     ContainerSpec {
         id: id.into(),
         movable,
-        shape: Shape::Cylinder { radius: CUP_RADIUS, height: CUP_HEIGHT, segments: 64 },
+        shape: Shape::Cylinder {
+            radius: CUP_RADIUS,
+            height: CUP_HEIGHT,
+            segments: 64,
+        },
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml,
     }
 }
 
 pub fn tap(id: &str, position: DVec3, rate_ml_per_s: f64) -> SourceSpec {
-    SourceSpec { id: id.into(), position, velocity: DVec3::ZERO, rate_ml_per_s, on: true }
+    SourceSpec {
+        id: id.into(),
+        position,
+        velocity: DVec3::ZERO,
+        rate_ml_per_s,
+        on: true,
+    }
 }
 
-pub fn scene(containers: Vec<ContainerSpec>, sources: Vec<SourceSpec>, outflow: OutflowLaw) -> Scene {
-    Scene { containers, sources, outflow, ..Scene::default() }
+pub fn scene(
+    containers: Vec<ContainerSpec>,
+    sources: Vec<SourceSpec>,
+    outflow: OutflowLaw,
+) -> Scene {
+    Scene {
+        containers,
+        sources,
+        outflow,
+        ..Scene::default()
+    }
 }
 
 /// The thesis's experiment (section 5): a tap, a fixed cup under it, a movable cup beside.
@@ -46,7 +65,11 @@ pub fn run(world: &mut World, steps: usize) {
 
 pub fn assert_balanced(world: &World) {
     let ledger = world.ledger();
-    assert!(ledger.balances(), "ledger out of balance at step {}: {ledger:?}", world.step_count());
+    assert!(
+        ledger.balances(),
+        "ledger out of balance at step {}: {ledger:?}",
+        world.step_count()
+    );
 }
 
 pub fn volume(world: &World, id: &str) -> f64 {
