@@ -329,13 +329,9 @@ fn mouth_polygon(
         if !interior.contains_key(&(b, a)) {
             boundary_edges += 1;
             start = start.min(a);
-            if next.insert(a, b).is_some() {
-                // Two boundary edges leave one vertex: the mouth touches itself there.
-                return Err(MeshError::MouthNotOnePolygon {
-                    boundary_edges,
-                    loop_edges: 0,
-                });
-            }
+            // Where two boundary edges leave one vertex (the mouth touches itself) one of them
+            // is dropped here, so the walk below cannot cover every edge and reports it.
+            next.insert(a, b);
         }
     }
     let mut boundary_indices = Vec::with_capacity(boundary_edges as usize);
