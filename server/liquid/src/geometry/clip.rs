@@ -161,6 +161,62 @@ impl Cavity {
     }
 }
 
+/// Faces prepared for many evaluations along one `up` (the level solve): each face's height
+/// span and, relative to the lowest vertex `o`, `det(a, b, c)` and `N = a×b + b×c + c×a`. A face
+/// wholly below the plane then contributes `det(a-q, b-q, c-q) = det - q · N` without being
+/// touched again; only the faces the plane cuts are clipped.
+#[derive(Default)]
+pub(super) struct Prepared {
+    bottom: Vec<f64>,
+    top: Vec<f64>,
+    det: Vec<f64>,
+    normal_sum: Vec<DVec3>,
+}
+
+impl Prepared {
+    pub fn prepare(&mut self, cavity: &Cavity, up: DVec3, extent: &Extent) {
+        self.bottom.clear();
+        self.top.clear();
+        self.det.clear();
+        self.normal_sum.clear();
+        for tri in &cavity.triangles {
+            let [a, b, c] = tri.map(|i| cavity.vertices[i as usize] - extent.lowest);
+            let (ha, hb, hc) = (up.dot(a), up.dot(b), up.dot(c));
+            self.bottom.push(ha.min(hb).min(hc));
+            self.top.push(ha.max(hb).max(hc));
+            self.det.push(a.dot(b.cross(c)));
+            self.normal_sum.push(a.cross(b) + b.cross(c) + c.cross(a));
+        }
+    }
+
+    /// Same as [`Cavity::clip_measure`] for the prepared `up`.
+    pub fn measure(&self, cavity: &Cavity, up: DVec3, h: f64, extent: &Extent) -> (f64, f64) {
+        let origin = extent.lowest;
+        let rise = h - extent.lo;
+        let apex = rise / up.length_squared() * up;
+        let (mut six_volume, mut twice_area) = (0.0, 0.0);
+        let mut normal_below = DVec3::ZERO;
+        for (f, tri) in cavity.triangles.iter().enumerate() {
+            if self.bottom[f] > rise {
+                continue;
+            }
+            if self.top[f] <= rise {
+                six_volume += self.det[f];
+                normal_below += self.normal_sum[f];
+                continue;
+            }
+            let r = tri.map(|i| cavity.vertices[i as usize] - origin);
+            let (v, a) = clip_face(*tri, r.map(|x| x - apex), r.map(|x| up.dot(x) - rise), up);
+            six_volume += v;
+            twice_area += a;
+        }
+        (
+            (six_volume - apex.dot(normal_below)) / 6.0,
+            0.5 * twice_area,
+        )
+    }
+}
+
 /// One face's share of the clipped volume and section area: six times the signed volume of its
 /// part below the plane as a fan to the apex, and twice its cut edge's share of the section
 /// area. `p` are the face's vertices relative to the apex (on the plane), `d` their signed

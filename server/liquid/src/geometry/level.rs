@@ -3,7 +3,10 @@
 
 use glam::DVec3;
 
+use std::cell::RefCell;
+
 use super::Cavity;
+use super::clip::Prepared;
 
 /// Iteration cap of the safeguarded Newton solve. Bisection alone halves the bracket 60 times
 /// before reaching rounding level, so this is never reached by a converging solve; it bounds
@@ -14,6 +17,12 @@ const MAX_ITERATIONS: u32 = 100;
 const LEVEL_TOLERANCE: f64 = 1e-15;
 /// Mouth vertices this close to the lowest one (relative to the enclosing radius) tie for F.
 const OUTFLOW_TIE: f64 = 1e-12;
+
+thread_local! {
+    /// Per-thread scratch for the level solve: grows to the largest cavity once, then is
+    /// reused, so queries do not allocate after warm-up.
+    static PREPARED: RefCell<Prepared> = RefCell::new(Prepared::default());
+}
 
 impl Cavity {
     /// Exact inverse of `volume_below` (eq. 2.3); `v` is clamped to `[0, volume]` (NaN counts
@@ -29,11 +38,29 @@ impl Cavity {
         if v >= self.volume {
             return hi;
         }
+        // The solve evaluates V several times along one `up`: prepare the faces once.
+        PREPARED.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut prepared) => {
+                prepared.prepare(self, up, &extent);
+                self.solve_level(v, lo, hi, |h| prepared.measure(self, up, h, &extent))
+            }
+            Err(_) => self.solve_level(v, lo, hi, |h| self.clip_measure(up, h, &extent)),
+        })
+    }
+
+    /// The `rtsafe` iteration for `V(h) = v` on `(lo, hi)`, `measure` giving `(V, dV/dh)`.
+    fn solve_level(
+        &self,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        mut measure: impl FnMut(f64) -> (f64, f64),
+    ) -> f64 {
         let tolerance = LEVEL_TOLERANCE * (hi - lo);
         let (mut a, mut b) = (lo, hi);
         let mut h = lo + (hi - lo) * (v / self.volume);
         let (mut step, mut last_step) = (hi - lo, hi - lo);
-        let (volume, mut slope) = self.clip_measure(up, h, &extent);
+        let (volume, mut slope) = measure(h);
         let mut f = volume - v;
         for _ in 0..MAX_ITERATIONS {
             if f == 0.0 {
@@ -58,10 +85,8 @@ impl Cavity {
             if step.abs() <= tolerance {
                 return h.clamp(lo, hi);
             }
-            (f, slope) = {
-                let (volume, area) = self.clip_measure(up, h, &extent);
-                (volume - v, area)
-            };
+            let (volume, area) = measure(h);
+            (f, slope) = (volume - v, area);
         }
         h.clamp(lo, hi)
     }
