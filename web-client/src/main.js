@@ -69,6 +69,7 @@ function snapshot() {
     connected: state.connected,
     connectionState: state.connectionState,
     role: state.role,
+    slot: state.slot,
     hellos: state.helloCount,
     frames: state.frames,
     badFrames: state.badFrames,

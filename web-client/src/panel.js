@@ -237,7 +237,8 @@ export class Panel {
       setText(r.vol, `${fmt(c.volume_ml)} / ${fmt(c.capacity_ml)} mL`);
       const frac = c.capacity_ml > 0 ? Math.min(1, Math.max(0, c.volume_ml / c.capacity_ml)) : 0;
       r.fill.style.width = `${(frac * 100).toFixed(1)}%`;
-      setText(r.tag, c.holder !== 0xffff ? 'held' : c.movable ? 'movable' : 'fixed');
+      const held = c.holder !== 0xffff;
+      setText(r.tag, held ? (c.holder === state.slot ? 'held by you' : 'held') : c.movable ? 'movable' : 'fixed');
     }
     for (let i = 0; i < LEDGER_FIELDS.length; i++) setText(this.ledgerCells[LEDGER_FIELDS[i]], fmt(state.ledger[i], i === 5 ? 3 : 1));
     const r = this.rates;

@@ -41,6 +41,7 @@ export function createState() {
     retryAt: 0,
     attempts: 0,
     role: 'none',
+    slot: -1,
     hello: null,
     helloCount: 0,
     containers: [],
@@ -58,6 +59,7 @@ export function createState() {
     prevFrameTime: 0,
     particles: new ParticleStore(),
     // Rates measured over ~1 s windows.
+    helloWall: 0,
     rateWindowStart: 0,
     rateWindowFrames: 0,
     rateWindowStep: 0,
@@ -75,6 +77,7 @@ export function applyHello(state, hello) {
   state.hello = hello;
   state.helloCount++;
   state.role = hello.role || 'observer';
+  state.slot = Number.isInteger(hello.slot) ? hello.slot : -1;
   state.containers = (hello.containers || []).map(makeContainer);
   state.sources = (hello.sources || []).map((s) => ({ ...s }));
   const g = hello.gravity || [0, -9.81, 0];
@@ -83,6 +86,7 @@ export function applyHello(state, hello) {
   state.gravity[2] = g[2];
   state.groundY = hello.ground_y ?? 0;
   state.frames = 0;
+  state.helloWall = performance.now();
   state.frameWall = 0;
   state.prevFrameWall = 0;
   state.particles.clear();
@@ -191,8 +195,8 @@ function layoutOk(dv, bytes) {
 }
 
 function measureRates(state, now) {
-  if (state.rateWindowStart === 0 || state.frames === 1 || state.frames === 30) {
-    // The first frames after a connect arrive in a burst (page start-up): measure after them.
+  if (state.rateWindowStart === 0 || now - state.helloWall < 3000) {
+    // The first frames after a connect may arrive in a burst (page start-up): measure after.
     state.rateWindowStart = now;
     state.rateWindowFrames = 0;
     state.rateWindowStep = state.step;

@@ -177,6 +177,7 @@ export class View {
     geometry.setDrawRange(0, 0);
     geometry.boundingSphere = new THREE.Sphere(new THREE.Vector3(), 1e6); // never culled
     this.particleAttr = attr;
+    this.particleRange = { start: 0, count: 0 };
     const material = new THREE.ShaderMaterial({
       uniforms: {
         uSize: { value: 0.006 },
@@ -483,7 +484,7 @@ export class View {
     // pull back until every corner of the contents projects inside the frame with a margin.
     const target = center.clone();
     target.y = box.min.y + 0.42 * size.y;
-    const dir = new THREE.Vector3(0.3, 0.42, 1).normalize();
+    const dir = new THREE.Vector3(0.3, 0.34, 1).normalize();
     const cam = this.camera;
     const corner = new THREE.Vector3();
     let dist = radius * 0.5;
@@ -497,7 +498,7 @@ export class View {
         corner.project(cam);
         worst = Math.max(worst, Math.abs(corner.x), Math.abs(corner.y));
       }
-      if (worst < 0.8) break;
+      if (worst < 0.9) break;
       dist *= 1.06;
     }
     this.camera.near = Math.max(0.005, dist / 100);
@@ -644,9 +645,13 @@ export class View {
       drawn++;
     }
     this.particlesDrawn = drawn;
-    this.particleAttr.clearUpdateRanges();
-    this.particleAttr.addUpdateRange(0, drawn * 3);
-    this.particleAttr.needsUpdate = true;
+    // Upload only the drawn part, through one reused range object (three.js empties the list
+    // after each upload; pushing the same object back allocates nothing).
+    const attr = this.particleAttr;
+    this.particleRange.count = drawn * 3;
+    attr.updateRanges.length = 0;
+    attr.updateRanges.push(this.particleRange);
+    attr.needsUpdate = true;
     this.particles.geometry.setDrawRange(0, drawn);
   }
 

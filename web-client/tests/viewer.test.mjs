@@ -205,4 +205,39 @@ describe('viewer', () => {
       await page.close();
     }
   });
+
+  test('a scene change rebuilds the containers without a reload', async () => {
+    const original = await api(server.base, 'GET', '/api/scene', undefined, null);
+    const { page, errors } = await openViewer(browser, server.base);
+    try {
+      const s0 = await waitDrawing(page);
+      const scene = {
+        gravity: [0, -9.81, 0],
+        particles_per_ml: 10,
+        ground_y: 0,
+        sources: [{ id: 'spout', position: [0, 0.35, 0], velocity: [0, -0.2, 0], rate_ml_per_s: 40, on: true }],
+        containers: [
+          { id: 'jug', movable: true, shape: { cylinder: { radius: 0.05, height: 0.14, segments: 24 } }, pose: { position: [0, 0, 0] }, volume_ml: 300 },
+          { id: 'box', movable: false, shape: { box: { size: [0.12, 0.06, 0.08] } }, pose: { position: [-0.2, 0, 0.05] }, volume_ml: 0 },
+          { id: 'tilted', movable: true, shape: { cylinder: { radius: 0.035, height: 0.09, segments: 16 } }, pose: { position: [0.18, 0.05, 0], tilt_deg: { theta: 20, phi: 0, psi: 0 } }, volume_ml: 60 },
+        ],
+      };
+      await api(server.base, 'PUT', '/api/scene', scene);
+      const s1 = await poll('the page to rebuild for the new scene', async () => {
+        const s = await snapshot(page);
+        return s.hellos > s0.hellos && s.frames > 5 && s.framesDrawn > s0.framesDrawn ? s : null;
+      });
+      assert.deepEqual(s1.lastFrame.containers.map((c) => c.id), ['jug', 'box', 'tilted']);
+      const jug = s1.lastFrame.containers[0];
+      assert.ok(jug.volume_ml > 250, `the jug holds its liquid (${jug.volume_ml} mL)`);
+      const text = await page.locator('#panel').innerText();
+      assert.match(text, /jug/);
+      assert.doesNotMatch(text, /\bfixed\s+fixed\b/);
+      await shot(page, '07-scene-change');
+      assert.deepEqual(errors, []);
+    } finally {
+      await api(server.base, 'PUT', '/api/scene', original).catch(() => {});
+      await page.close();
+    }
+  });
 });
