@@ -19,7 +19,7 @@ mod table;
 use glam::DVec3;
 
 pub use mesh::Cavity;
-pub use table::{LevelMethod, LevelModel};
+pub use table::{EXACT_FACE_LIMIT, LevelMethod, LevelModel};
 
 /// A plane `normal · x = offset`, normal unit and pointing out of the cavity.
 #[derive(Clone, Copy, Debug, PartialEq)]

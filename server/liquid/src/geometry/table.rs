@@ -19,10 +19,11 @@ use super::kernel::Sweep;
 
 /// Containers with at most this many faces use the exact kernel. Measured by
 /// `benches/level_query.rs` (release, 2 shared cores): an exact `level_for_volume` costs about
-/// 2 µs at 16 faces and 5-10 µs at 64, affordable for a handful of containers at a 1 kHz step,
-/// and it grows linearly (about 0.2 ms at 2,000 faces) while a table query stays near 0.1 µs.
+/// 1 µs at 16 faces and 4 µs at 64, affordable for a handful of containers at a 1 kHz step,
+/// and it grows linearly (about 0.1 ms at 2,000 faces) while a table query stays near 40 ns.
 /// Tables also converge slowly on few-faced containers: the volume-level relation has kinks
-/// wherever a face turns level, which a coarse direction grid smooths into millimetre errors.
+/// wherever a face turns level, which a coarse direction grid smooths into millimetre errors
+/// (0.2 mm at best for a 16-face cup, even with 65 × 65 directions).
 pub const EXACT_FACE_LIMIT: usize = 64;
 
 /// Table resolutions tried by [`LevelModel::choose`], coarse to fine: (grid side, levels).
