@@ -330,3 +330,61 @@ fn non_finite_input_never_panics_and_gives_finite_answers() {
     assert_eq!(cup.section_area(DVec3::Y, f64::NAN), 0.0);
     assert!(cup.contains(DVec3::new(0.0, 0.05, 0.0)) && !cup.contains(DVec3::new(0.0, 0.2, 0.0)));
 }
+
+#[test]
+fn non_convex_cavity_volume_is_exact_and_invertible() {
+    // The unit cube with its bottom pushed up into a pyramid of height 0.3 at the centre: the
+    // cavity is the cube less that pyramid, 1 - 0.3/3.
+    let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+    let vertices = vec![
+        v(0., 0., 0.),
+        v(1., 0., 0.),
+        v(1., 0., 1.),
+        v(0., 0., 1.),
+        v(0., 1., 0.),
+        v(1., 1., 0.),
+        v(1., 1., 1.),
+        v(0., 1., 1.),
+        v(0.5, 0.3, 0.5),
+    ];
+    let triangles = vec![
+        [0, 1, 8],
+        [1, 2, 8],
+        [2, 3, 8],
+        [3, 0, 8],
+        [0, 4, 5],
+        [0, 5, 1],
+        [1, 5, 6],
+        [1, 6, 2],
+        [2, 6, 7],
+        [2, 7, 3],
+        [3, 7, 4],
+        [3, 4, 0],
+        [4, 7, 6],
+        [4, 6, 5],
+    ];
+    let dimpled = Cavity::new(vertices, triangles, vec![12, 13], false).unwrap();
+    assert!((dimpled.volume() - 0.9).abs() < 1e-15);
+    // Upright, below the pyramid's tip: the cube's layer less the pyramid's frustum part.
+    let h = 0.15;
+    let pyramid_below = 0.1 - 0.1 * (0.5_f64).powi(3);
+    assert!((dimpled.volume_below(DVec3::Y, h) - (h - pyramid_below)).abs() < 1e-15);
+    for up in [
+        DVec3::new(0.3, 0.8, -0.2),
+        DVec3::new(-0.7, -0.2, 0.5),
+        DVec3::X,
+    ] {
+        let up = up.normalize();
+        let (lo, hi) = dimpled.height_range(up);
+        let mut last = 0.0;
+        for k in 0..=40 {
+            let h = lo + (hi - lo) * f64::from(k) / 40.0;
+            let v = dimpled.volume_below(up, h);
+            assert!(v >= last - 1e-15);
+            last = v;
+            if k > 0 && k < 40 {
+                assert!((dimpled.level_for_volume(up, v) - h).abs() < 1e-12);
+            }
+        }
+    }
+}
