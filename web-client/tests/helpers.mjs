@@ -150,7 +150,7 @@ export async function shot(page, name) {
   const dir = artifactsDir();
   if (!printed) {
     printed = true;
-    console.log(`# screenshots: ${dir}`);
+    console.log(`screenshots: ${dir}`);
   }
   const file = path.join(dir, `${name}.png`);
   const buf = await page.screenshot({ path: file });
