@@ -127,7 +127,7 @@ export class Panel {
     }
     this.help.textContent =
       'click a glass to grab · drag: move (shift: horizontal) · wheel while holding: tilt (shift+wheel: other axis) · right-drag on a glass: tilt both ways · elsewhere: orbit, pan, zoom';
-    box.append(el('h2', {}, 'Taps'));
+    if ((hello.sources || []).length) box.append(el('h2', {}, 'Taps'));
     this.tapInputs = [];
     (hello.sources || []).forEach((src, i) => {
       const on = el('input', { type: 'checkbox' });

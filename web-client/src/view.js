@@ -21,6 +21,19 @@ const _v = new THREE.Vector3();
 const _v2 = new THREE.Vector3();
 const _m = new THREE.Matrix4();
 
+function makeBlobTexture() {
+  const c = document.createElement('canvas');
+  c.width = c.height = 64;
+  const g = c.getContext('2d');
+  const grad = g.createRadialGradient(32, 32, 0, 32, 32, 32);
+  grad.addColorStop(0, 'rgba(40,45,55,0.55)');
+  grad.addColorStop(0.6, 'rgba(40,45,55,0.25)');
+  grad.addColorStop(1, 'rgba(40,45,55,0)');
+  g.fillStyle = grad;
+  g.fillRect(0, 0, 64, 64);
+  return new THREE.CanvasTexture(c);
+}
+
 function isSoftwareRenderer() {
   try {
     const gl = document.createElement('canvas').getContext('webgl2');
@@ -69,6 +82,10 @@ export class View {
     this.addLights();
     this.ground = this.makeGround();
     scene.add(this.ground);
+
+    // Without shadow maps (software rendering), a soft blob under each container shows where
+    // it is above the floor.
+    this.blobTexture = this.quality === 'low' ? makeBlobTexture() : null;
 
     this.world = new THREE.Group(); // rebuilt on each hello
     scene.add(this.world);
@@ -374,6 +391,19 @@ export class View {
     glassGeom.computeBoundingBox();
     const pivot = new THREE.Vector3();
     glassGeom.boundingBox.getCenter(pivot);
+
+    let blob = null;
+    if (this.blobTexture) {
+      const bb = glassGeom.boundingBox;
+      const r = 0.5 * Math.hypot(bb.max.x - bb.min.x, bb.max.z - bb.min.z) * 1.15;
+      blob = new THREE.Mesh(
+        new THREE.PlaneGeometry(2 * r, 2 * r),
+        new THREE.MeshBasicMaterial({ map: this.blobTexture, transparent: true, depthWrite: false }),
+      );
+      blob.rotation.x = -Math.PI / 2;
+      blob.renderOrder = 0;
+      this.world.add(blob);
+    }
     return {
       spec,
       group,
@@ -387,6 +417,7 @@ export class View {
       clipLocal: new THREE.Plane(new THREE.Vector3(0, -1, 0), 0),
       framesSeen: -1,
       pivot,
+      blob,
       box: glassGeom.boundingBox.clone(),
       // A locally commanded pose that overrides the frames while this page holds it.
       override: false,
@@ -564,6 +595,15 @@ export class View {
       g.quaternion.slerpQuaternions(_q, _q2, alpha);
     }
     g.updateMatrixWorld(true);
+    if (c.blob) {
+      _v.copy(c.pivot).applyMatrix4(g.matrixWorld);
+      const groundY = this.ground.position.y;
+      c.blob.position.set(_v.x, groundY + 0.0005, _v.z);
+      const h = Math.max(0, g.position.y - groundY);
+      c.blob.material.opacity = 1 / (1 + 6 * h);
+      const k = 1 + 0.8 * h;
+      c.blob.scale.set(k, k, 1);
+    }
 
     const hasLiquid = rec.volume_ml > 1e-6 && Number.isFinite(rec.surface_y);
     c.body.visible = hasLiquid;

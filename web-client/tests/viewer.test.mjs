@@ -240,4 +240,22 @@ describe('viewer', () => {
       await page.close();
     }
   });
+
+  test("a controller's panel pauses, resumes and resets the world", async () => {
+    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    try {
+      await waitDrawing(page);
+      await page.getByRole('button', { name: 'Pause' }).click();
+      await poll('/api/state to say paused', async () => (await api(server.base, 'GET', '/api/state', undefined, null)).paused);
+      await poll('the page to show paused', async () => (await snapshot(page)).paused && /paused/i.test(await page.locator('#banner').innerText()));
+      await page.getByRole('button', { name: 'Resume' }).click();
+      await poll('/api/state to say running', async () => !(await api(server.base, 'GET', '/api/state', undefined, null)).paused);
+      const before = (await api(server.base, 'GET', '/api/state', undefined, null)).generation;
+      await page.getByRole('button', { name: 'Reset' }).click();
+      await poll('/api/state to show a new generation', async () => (await api(server.base, 'GET', '/api/state', undefined, null)).generation > before);
+      assert.deepEqual(errors, []);
+    } finally {
+      await page.close();
+    }
+  });
 });
