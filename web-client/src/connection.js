@@ -70,6 +70,9 @@ export class Connection {
       return;
     }
     if (msg.type === 'hello') {
+      if (msg.protocol !== 1) {
+        this.state.lastError = `the server speaks wire protocol ${msg.protocol}; this viewer speaks 1 (rebuild it)`;
+      }
       applyHello(this.state, msg);
       this.state.connected = true;
       this.state.connectionState = 'connected';

@@ -243,7 +243,7 @@ export class Panel {
     for (let i = 0; i < LEDGER_FIELDS.length; i++) setText(this.ledgerCells[LEDGER_FIELDS[i]], fmt(state.ledger[i], i === 5 ? 3 : 1));
     const r = this.rates;
     setText(r.sim, fmt(state.simRate, 0));
-    setText(r.speed, fmt(state.simSpeed, 2));
+    setText(r.speed, fmt(state.simSpeedMeasured, 2));
     setText(r.stream, fmt(state.streamRate, 0));
     setText(r.fps, fmt(this.view.fps, 0));
     setText(r.particles, String(this.view.particlesDrawn));

@@ -64,8 +64,10 @@ export function createState() {
     rateWindowFrames: 0,
     rateWindowStep: 0,
     rateWindowTime: 0,
-    streamRate: 0,
-    simRate: 0,
+    // NaN (shown as –) until measured; simSpeed (used to extrapolate) starts at real time.
+    streamRate: NaN,
+    simRate: NaN,
+    simSpeedMeasured: NaN,
     simSpeed: 1,
     badFrames: 0,
     lastError: '',
@@ -87,6 +89,9 @@ export function applyHello(state, hello) {
   state.groundY = hello.ground_y ?? 0;
   state.frames = 0;
   state.helloWall = performance.now();
+  state.streamRate = NaN;
+  state.simRate = NaN;
+  state.simSpeedMeasured = NaN;
   state.frameWall = 0;
   state.prevFrameWall = 0;
   state.particles.clear();
@@ -209,6 +214,7 @@ function measureRates(state, now) {
     state.streamRate = (state.rateWindowFrames * 1000) / elapsed;
     state.simRate = ((state.step - state.rateWindowStep) * 1000) / elapsed;
     state.simSpeed = (state.time - state.rateWindowTime) / (elapsed / 1000);
+    state.simSpeedMeasured = state.simSpeed;
     state.rateWindowStart = now;
     state.rateWindowFrames = 0;
     state.rateWindowStep = state.step;

@@ -97,6 +97,7 @@ export class View {
     scene.add(this.particles);
     this.particlesDrawn = 0;
     this.displayTime = 0;
+    this.lastParticleNow = 0;
     /** Display frames drawn with a world in them (tests wait for a few). */
     this.framesDrawn = 0;
 
@@ -655,11 +656,27 @@ export class View {
   updateParticles(now) {
     const state = this.state;
     const store = state.particles;
-    let t = state.time;
-    if (!(state.flags & 1) && state.connected) {
-      let ahead = ((now - state.frameWall) / 1000) * (state.simSpeed > 0 ? state.simSpeed : 1);
+    // The displayed simulated time: the latest frame's time plus the wall time since it came
+    // (at the measured speed, at most MAX_EXTRAPOLATION_S ahead). A clock that runs on its own
+    // and is pulled a tenth of the way to that target each frame, so that jitter in when frames
+    // arrive does not make the droplets step back; it snaps on a large error (reset, resync).
+    const running = !(state.flags & 1) && state.connected;
+    const speed = state.simSpeed > 0 ? state.simSpeed : 1;
+    let target = state.time;
+    if (running) {
+      let ahead = ((now - state.frameWall) / 1000) * speed;
       if (ahead > MAX_EXTRAPOLATION_S) ahead = MAX_EXTRAPOLATION_S;
-      if (ahead > 0) t += ahead;
+      if (ahead > 0) target += ahead;
+    }
+    let t = this.displayTime;
+    const wallDt = this.lastParticleNow > 0 ? (now - this.lastParticleNow) / 1000 : 0;
+    this.lastParticleNow = now;
+    if (!running || !(Math.abs(target - t) < 0.05)) {
+      t = target;
+    } else {
+      t += wallDt * speed;
+      t += (target - t) * 0.1;
+      if (t > state.time + MAX_EXTRAPOLATION_S) t = state.time + MAX_EXTRAPOLATION_S;
     }
     this.displayTime = t;
     const gx = state.gravity[0] * 0.5;
