@@ -140,6 +140,15 @@ export class Interaction {
       return;
     }
     e.stopImmediatePropagation();
+    // A second button pressed or released during a hold comes as a move with new `buttons`
+    // (pointer events chord buttons): right held means tilt, left alone means move.
+    const want = e.buttons & 2 ? 'tilt' : e.buttons & 1 ? 'move' : h.mode;
+    if (want !== h.mode) {
+      h.mode = want;
+      h.lastX = e.clientX;
+      h.lastY = e.clientY;
+      return;
+    }
     if (h.mode === 'move') {
       if (e.shiftKey !== h.shift) this.resetPlane(e.shiftKey);
       this.setRay(e);

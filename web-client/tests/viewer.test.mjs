@@ -258,4 +258,30 @@ describe('viewer', () => {
       await page.close();
     }
   });
+
+  test('a right-drag on a glass tilts it both ways', async () => {
+    await resetWorld();
+    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    try {
+      const s = await waitDrawing(page);
+      const at = center(screenOf(s, CUP));
+      await page.mouse.move(at.x, at.y);
+      await page.mouse.down({ button: 'right' });
+      for (let i = 1; i <= 8; i++) await page.mouse.move(at.x + 8 * i, at.y + 6 * i);
+      await poll('the page to hold the cup', async () => (await snapshot(page)).holding === CUP);
+      await page.mouse.up({ button: 'right' });
+      const q = await poll('/api/state to report the cup tilted', async () => {
+        const o = (await containerState(server.base, CUP)).pose.orientation;
+        const deg = 2 * Math.acos(Math.min(1, Math.abs(o[3]))) * (180 / Math.PI);
+        return deg > 20 ? o : null;
+      });
+      // Tilted about horizontal axes only: no spin about the vertical.
+      assert.ok(Math.abs(q[1]) < 0.2, `no spin about the vertical: ${q}`);
+      await shot(page, '08-right-drag-tilt');
+      assert.deepEqual(errors, []);
+    } finally {
+      await page.close();
+      await resetWorld();
+    }
+  });
 });
