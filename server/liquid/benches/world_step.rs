@@ -19,6 +19,7 @@ fn small_cup(id: &str, position: DVec3, movable: bool) -> ContainerSpec {
         },
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml: 0.0,
+        gas_tight_walls: false,
     }
 }
 

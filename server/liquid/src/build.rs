@@ -2,7 +2,7 @@
 //! validated, every level model chosen. All failure happens here so that `step` cannot fail.
 
 use crate::container::Container;
-use crate::geometry::{Cavity, LevelModel, shapes};
+use crate::geometry::{Cavity, LevelModel, RegionError, RegionTree, concave_shapes, shapes};
 use crate::scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
 use crate::source::Source;
 use crate::{MeshError, Pose};
@@ -153,6 +153,98 @@ pub(crate) fn build_source(index: usize, spec: &SourceSpec) -> Result<Source, Sc
     })
 }
 
+/// Every shape as a tree of convex regions (a convex shape is one region).
+pub(crate) fn build_regions(shape: &Shape) -> Result<RegionTree, RegionError> {
+    match shape {
+        Shape::Lathe { profile, segments } => concave_shapes::lathe_regions(profile, *segments),
+        Shape::Regions { regions, whole } => {
+            let mut cavities = Vec::with_capacity(regions.len());
+            for (i, r) in regions.iter().enumerate() {
+                let cavity = Cavity::new(
+                    r.vertices.clone(),
+                    r.triangles.clone(),
+                    r.parent_faces.clone(),
+                    true,
+                )
+                .map_err(|error| RegionError::Region {
+                    region: i as u32,
+                    error,
+                })?;
+                cavities.push(cavity);
+            }
+            let tree = RegionTree::new(cavities, regions.iter().map(|r| r.parent).collect())?;
+            if let Some((vertices, triangles)) = whole {
+                tree.check_volume(mesh_volume(vertices, triangles))?;
+            }
+            Ok(tree)
+        }
+        Shape::BoxTree { boxes, mouth } => concave_shapes::box_regions(boxes, *mouth),
+        Shape::VolumetricFlask {
+            bulb_radius,
+            neck_radius,
+            neck_height,
+            segments,
+        } => concave_shapes::volumetric_flask(*bulb_radius, *neck_radius, *neck_height, *segments),
+        Shape::Bottle {
+            body_radius,
+            body_height,
+            shoulder_height,
+            neck_radius,
+            neck_height,
+            segments,
+        } => concave_shapes::bottle(
+            *body_radius,
+            *body_height,
+            *shoulder_height,
+            *neck_radius,
+            *neck_height,
+            *segments,
+        ),
+        Shape::UTube {
+            width,
+            height,
+            gap,
+            bottom_height,
+        } => concave_shapes::u_tube(*width, *height, *gap, *bottom_height),
+        Shape::LVessel {
+            arm_width,
+            height,
+            foot_length,
+            foot_height,
+        } => concave_shapes::l_vessel(*arm_width, *height, *foot_length, *foot_height),
+        Shape::BranchedFlask {
+            bulb_radius,
+            neck_radius,
+            neck_height,
+            arm_height,
+            arm_width,
+            arm_length,
+            segments,
+        } => concave_shapes::branched_flask(
+            *bulb_radius,
+            *neck_radius,
+            *neck_height,
+            *arm_height,
+            *arm_width,
+            *arm_length,
+            *segments,
+        ),
+        convex => build_cavity(convex)
+            .map(RegionTree::single)
+            .map_err(RegionError::Shape),
+    }
+}
+
+/// Signed volume of a closed triangle mesh (divergence theorem).
+fn mesh_volume(vertices: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+    let at = |i: u32| vertices.get(i as usize).copied().unwrap_or(DVec3::ZERO);
+    triangles
+        .iter()
+        .map(|t| at(t[0]).dot(at(t[1]).cross(at(t[2]))) / 6.0)
+        .sum()
+}
+
+/// The convex shapes' cavity (one region).
 pub(crate) fn build_cavity(shape: &Shape) -> Result<Cavity, MeshError> {
     match shape {
         Shape::Cylinder {
@@ -179,6 +271,10 @@ pub(crate) fn build_cavity(shape: &Shape) -> Result<Cavity, MeshError> {
             triangles,
             mouth,
         } => Cavity::new(vertices.clone(), triangles.clone(), mouth.clone(), true),
+        _ => Err(MeshError::BadShapeParameter {
+            shape: "convex shape",
+            reason: "a concave shape has no single convex cavity".into(),
+        }),
     }
 }
 
@@ -189,19 +285,31 @@ pub(crate) fn build_container(
 ) -> Result<Container, SceneError> {
     let field = |name: &str| format!("containers[{index}].{name}");
     let pose = checked_pose(&field("pose"), spec.pose)?;
-    let cavity = build_cavity(&spec.shape).map_err(|error| SceneError::Shape {
-        container: spec.id.clone(),
-        error,
+    let regions = build_regions(&spec.shape).map_err(|error| match error {
+        // A convex shape's fault is reported as before, as the shape's.
+        RegionError::Shape(error) => SceneError::Shape {
+            container: spec.id.clone(),
+            error,
+        },
+        error => SceneError::Regions {
+            container: spec.id.clone(),
+            error,
+        },
     })?;
-    let capacity_ml = cavity.volume() * crate::container::ML_PER_M3;
+    let capacity_ml = regions.volume() * crate::container::ML_PER_M3;
     let volume_ml = in_range(&field("volume_ml"), spec.volume_ml, 0.0, capacity_ml)?;
-    let level_model = LevelModel::choose(&cavity, budget_m);
+    let level_models = regions
+        .regions()
+        .iter()
+        .map(|r| LevelModel::choose(&r.cavity, budget_m))
+        .collect();
     Ok(Container::new(
         spec.id.clone(),
         spec.movable,
-        cavity,
-        level_model,
+        regions,
+        level_models,
         pose,
         volume_ml,
+        spec.gas_tight_walls,
     ))
 }

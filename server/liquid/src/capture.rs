@@ -26,8 +26,15 @@ fn sphere_box(sphere: Sphere) -> (DVec3, DVec3) {
 }
 
 enum Hit {
-    Mouth { container: usize },
-    Wall { container: usize, t: f64, face: u32 },
+    Mouth {
+        container: usize,
+    },
+    Wall {
+        container: usize,
+        region: usize,
+        t: f64,
+        face: u32,
+    },
 }
 
 /// Each container's world box swept over the step, into the broad phase.
@@ -36,7 +43,7 @@ fn fill_grid(world: &mut World) {
         let before = Sphere {
             center: container
                 .pose_before
-                .to_world(container.cavity.bounding_sphere().center),
+                .to_world(container.regions.bounding_sphere().center),
             radius: container.derived.sphere.radius,
         };
         let (a_min, a_max) = sphere_box(before);
@@ -60,25 +67,46 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
         let container = &containers[c];
         let a_local = container.pose_before.to_local(a);
         let b_local = container.pose.to_local(b);
-        let hit = match container.cavity.segment_entry(a_local, b_local) {
-            Some(entry) if entry.through_mouth => Some((entry.t, Hit::Mouth { container: c })),
-            Some(entry) => Some((
-                entry.t,
-                Hit::Wall {
-                    container: c,
-                    t: entry.t,
-                    face: entry.face,
-                },
-            )),
-            // Inside without crossing a face this step (the container jumped onto it): it is
-            // in the liquid's space, so it joins the liquid.
-            None if container.cavity.contains(b_local) => Some((1.0, Hit::Mouth { container: c })),
-            None => None,
-        };
-        if let Some((t, hit)) = hit
-            && best.as_ref().is_none_or(|(best_t, _)| t < *best_t)
-        {
-            best = Some((t, hit));
+        // Each region is convex: the path's first entry into the container is the first
+        // entry into a region through an outer face. Entries through connection faces (from
+        // a neighbouring region, i.e. already inside) are interior and ignored (section 4).
+        let root = container.mouth_region();
+        let mut inside = false;
+        for (r, region) in container.regions.regions().iter().enumerate() {
+            let hit = match region.cavity.segment_entry(a_local, b_local) {
+                Some(entry) if entry.through_mouth && r == root => {
+                    Some((entry.t, Hit::Mouth { container: c }))
+                }
+                Some(entry)
+                    if entry.through_mouth
+                        || container.regions.face_connection(r, entry.face).is_some() =>
+                {
+                    None
+                }
+                Some(entry) => Some((
+                    entry.t,
+                    Hit::Wall {
+                        container: c,
+                        region: r,
+                        t: entry.t,
+                        face: entry.face,
+                    },
+                )),
+                None => {
+                    inside = inside || region.cavity.contains(b_local);
+                    None
+                }
+            };
+            if let Some((t, hit)) = hit
+                && best.as_ref().is_none_or(|(best_t, _)| t < *best_t)
+            {
+                best = Some((t, hit));
+            }
+        }
+        // Inside without crossing a face this step (the container jumped onto it): it is
+        // in the liquid's space, so it joins the liquid.
+        if inside && best.as_ref().is_none_or(|(best_t, _)| 1.0 < *best_t) {
+            best = Some((1.0, Hit::Mouth { container: c }));
         }
     });
     best.map(|(_, hit)| hit)
@@ -98,7 +126,8 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
         match first_hit(world, i, a, b, end) {
             Some(Hit::Mouth { container }) => {
                 let id = world.particles.id[i];
-                world.containers[container].volume_ml += per_particle_ml;
+                let into = &mut world.containers[container];
+                into.add_ml(into.mouth_region(), per_particle_ml);
                 world.events.push(ParticleEvent::Captured {
                     id,
                     container: container as u32,
@@ -106,8 +135,13 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
                 world.particles.swap_remove(i);
                 continue;
             }
-            Some(Hit::Wall { container, t, face }) => {
-                deflect(world, i, container, from_time, end, t, face);
+            Some(Hit::Wall {
+                container,
+                region,
+                t,
+                face,
+            }) => {
+                deflect(world, i, (container, region), from_time, end, t, face);
                 world.report.deflections += 1;
                 b = world.particles.p0[i];
             }
@@ -128,8 +162,17 @@ pub(crate) fn advance_particles(world: &mut World, start: f64, end: f64) -> u64 
 /// A particle that strikes an outer wall stops there and slides off: it restarts at the point
 /// of contact, just outside the face, with the wall's velocity plus the part of its own
 /// velocity along the face. It stays a particle, so the ledger is untouched.
-fn deflect(world: &mut World, i: usize, c: usize, from_time: f64, end: f64, t: f64, face: u32) {
+fn deflect(
+    world: &mut World,
+    i: usize,
+    (c, region): (usize, usize),
+    from_time: f64,
+    end: f64,
+    t: f64,
+    face: u32,
+) {
     let container = &world.containers[c];
+    let cavity = &container.regions.regions()[region].cavity;
     let gravity = world.gravity;
     let a_local = container
         .pose_before
@@ -138,13 +181,13 @@ fn deflect(world: &mut World, i: usize, c: usize, from_time: f64, end: f64, t: f
         .pose
         .to_local(world.particles.position_at(i, end, gravity));
     let contact_local = a_local + (b_local - a_local) * t;
-    let normal = container.pose.orientation * container.cavity.face_planes()[face as usize].normal;
+    let normal = container.pose.orientation * cavity.face_planes()[face as usize].normal;
     let hit_time = from_time + (end - from_time) * t;
     let wall_velocity = container.point_velocity(contact_local, world.dt);
     let relative = world.particles.velocity_at(i, hit_time, gravity) - wall_velocity;
     let mut along = relative - normal * relative.dot(normal).min(0.0);
     if normal.y > 0.9 && along.length() < RUN_OFF_SPEED_M_PER_S {
-        let centre = container.pose.to_world(container.cavity.centroid());
+        let centre = container.pose.to_world(cavity.centroid());
         let contact = container.pose.to_world(contact_local);
         let outward = contact - centre;
         let outward = (outward - normal * outward.dot(normal)).normalize_or(DVec3::X);

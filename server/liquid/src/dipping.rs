@@ -13,6 +13,9 @@ const NO_HOST: u32 = u32::MAX;
 pub(crate) struct Scratch {
     /// `host_of[i]`: the container whose liquid container i is dipped into this step.
     host_of: Vec<u32>,
+    /// `host_region[j]`: the region of host j holding what is dipped into it (a concave
+    /// host's level group of that region takes the displacement).
+    host_region: Vec<u32>,
     is_host: Vec<bool>,
 }
 
@@ -20,12 +23,17 @@ impl Scratch {
     pub(crate) fn new(containers: usize) -> Scratch {
         Scratch {
             host_of: vec![NO_HOST; containers],
+            host_region: vec![0; containers],
             is_host: vec![false; containers],
         }
     }
 
     pub(crate) fn is_host(&self, i: usize) -> bool {
         self.is_host[i]
+    }
+
+    pub(crate) fn host_region(&self, i: usize) -> usize {
+        self.host_region[i] as usize
     }
 }
 
@@ -50,21 +58,34 @@ fn assign_hosts(containers: &[Container], scratch: &mut Scratch) {
     for (i, dipped) in containers.iter().enumerate() {
         let lowest = dipped.lowest_point_world();
         for (j, host) in containers.iter().enumerate() {
-            let Some(surface_y) = host.derived.surface_y else {
+            if host.derived.surface_y.is_none() && !host.is_concave() {
                 continue;
-            };
-            if i == j || dipped.derived.bottom_y >= surface_y || scratch.host_of[j] == i as u32 {
+            }
+            if i == j || scratch.host_of[j] == i as u32 {
                 continue;
             }
             let (a, b) = (dipped.derived.sphere, host.derived.sphere);
             if (a.center - b.center).length() > a.radius + b.radius {
                 continue;
             }
-            if host.cavity.contains(host.pose.to_local(lowest)) {
-                scratch.host_of[i] = j as u32;
-                scratch.is_host[j] = true;
-                break;
+            let Some(region) = host.region_at(host.pose.to_local(lowest)) else {
+                continue;
+            };
+            let Some(surface_y) = host.surface_y_of_region(region) else {
+                continue;
+            };
+            if dipped.derived.bottom_y >= surface_y {
+                continue;
             }
+            // Only one container is dipped into a host's region group at a time in the
+            // concave case: the group's regions are the host's here.
+            if scratch.is_host[j] && scratch.host_region[j] != region as u32 && host.is_concave() {
+                continue;
+            }
+            scratch.host_of[i] = j as u32;
+            scratch.host_region[j] = region as u32;
+            scratch.is_host[j] = true;
+            break;
         }
     }
 }
@@ -96,11 +117,14 @@ pub(crate) fn displacement_ml(
 /// cannot leave the bracket and so cannot diverge.
 pub(crate) fn host_surface_y(containers: &[Container], scratch: &Scratch, host: usize) -> f64 {
     let c = &containers[host];
-    let target = c.volume_ml;
-    let f =
-        |y: f64| c.volume_below_world(y) - displacement_ml(containers, scratch, host, y) - target;
-    let (low, high) = c.cavity.height_range(c.derived.up_local);
-    let (mut a, mut b) = (c.pose.position.y + low, c.pose.position.y + high);
+    let region = scratch.host_region(host);
+    let target = c.group_volume_ml(region);
+    let f = |y: f64| {
+        c.group_volume_below_world(region, y)
+            - displacement_ml(containers, scratch, host, y)
+            - target
+    };
+    let (mut a, mut b) = c.group_height_range_world(region);
     let (mut fa, mut fb) = (f(a), f(b));
     if fb <= 0.0 {
         return b;
@@ -151,11 +175,15 @@ fn inflow(containers: &mut [Container], scratch: &Scratch, host: usize, dipped: 
     if room <= 0.0 {
         return;
     }
-    // Liquid of the host above F_1's height (the left side of 2.13).
-    let host_at_outflow = containers[host].volume_below_world(outflow_y)
+    // Liquid of the host above F_1's height (the left side of 2.13), in the host's level
+    // group that holds the dipped container (the whole host when convex).
+    let region = scratch.host_region(host);
+    let host_ml = containers[host].group_volume_ml(region);
+    let host_at_outflow = containers[host].group_volume_below_world(region, outflow_y)
         - displacement_ml(containers, scratch, host, outflow_y);
-    let above = (containers[host].volume_ml - host_at_outflow).max(0.0);
-    let moved = above.min(room).min(containers[host].volume_ml);
-    containers[host].volume_ml -= moved;
-    containers[dipped].volume_ml += moved;
+    let above = (host_ml - host_at_outflow).max(0.0);
+    let moved = above.min(room).min(host_ml);
+    containers[host].remove_from_group(region, moved);
+    let into = containers[dipped].mouth_region();
+    containers[dipped].add_ml(into, moved);
 }

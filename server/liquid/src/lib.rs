@@ -10,7 +10,7 @@ pub mod geometry;
 pub mod pose;
 pub mod scene;
 
-pub use geometry::{Cavity, MeshError};
+pub use geometry::{Cavity, MeshError, RegionError, RegionTree};
 pub use pose::Pose;
 
 mod broad_phase;
@@ -27,9 +27,11 @@ mod source;
 mod world;
 
 pub use build::{DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES};
-pub use container::{Container, ML_PER_M3};
+pub use container::{Container, ML_PER_M3, RegionState};
 pub use events::ParticleEvent;
 pub use ledger::Ledger;
-pub use scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
+pub use scene::{
+    BoxRegion, ContainerSpec, OutflowLaw, RegionMesh, Scene, SceneError, Shape, SourceSpec,
+};
 pub use source::Source;
 pub use world::{InputError, MAX_PARTICLES, StepReport, World};

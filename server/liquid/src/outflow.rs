@@ -16,7 +16,14 @@ pub(crate) fn pour(world: &mut World, end: f64) {
     for c in 0..world.containers.len() {
         let container = &world.containers[c];
         let outflow_y = container.derived.outflow_world.y;
-        let displaced = dipping::displacement_ml(&world.containers, &world.dipping, c, outflow_y);
+        // A concave host's displacement raises the mouth only when what is dipped is in the
+        // mouth region's level group.
+        let displaced =
+            if container.same_group(world.dipping.host_region(c), container.mouth_region()) {
+                dipping::displacement_ml(&world.containers, &world.dipping, c, outflow_y)
+            } else {
+                0.0
+            };
         // Eq. 2.18: V⁽¹⁾ + U > V_m.
         let excess = container.volume_ml + displaced - container.derived.max_volume_ml;
         if excess <= 0.0 {
@@ -30,7 +37,7 @@ pub(crate) fn pour(world: &mut World, end: f64) {
                 let surface_y = if world.dipping.is_host(c) {
                     dipping::host_surface_y(&world.containers, &world.dipping, c)
                 } else {
-                    container.level_world(container.volume_ml)
+                    container.mouth_level_world()
                 };
                 let head = (surface_y - outflow_y).max(0.0);
                 let rate_ml_per_s =
@@ -49,7 +56,7 @@ pub(crate) fn pour(world: &mut World, end: f64) {
 /// orifice, `Q = Cd · A · sqrt(2 g head)`: without it an upturned cup would drain ever more
 /// slowly and never empty. `facing_down` (0 for a level mouth, 1 upside down) blends the two.
 fn weir_rate_m3_per_s(container: &Container, cd: f64, gravity: f64, head: f64) -> f64 {
-    let mouth = container.cavity.mouth();
+    let mouth = container.cavity().mouth();
     let width = 2.0 * (mouth.area / std::f64::consts::PI).sqrt();
     let facing_down = (-(container.pose.orientation * mouth.normal).y).max(0.0);
     let weir = (2.0 / 3.0) * width * head.powf(1.5);
@@ -62,7 +69,8 @@ fn weir_rate_m3_per_s(container: &Container, cd: f64, gravity: f64, head: f64) -
 fn release(world: &mut World, c: usize, released: f64, end: f64) {
     let n = world.particles_per_ml;
     let container = &mut world.containers[c];
-    container.volume_ml -= released;
+    let root = container.mouth_region();
+    container.remove_from_group(root, released);
     let owed_ml = container.outflow_carry_ml + released;
     let mut whole = (owed_ml * n).floor() as u64;
     let room = MAX_PARTICLES.saturating_sub(world.particles.len()) as u64;
@@ -77,7 +85,7 @@ fn release(world: &mut World, c: usize, released: f64, end: f64) {
     let outflow_local = container.derived.outflow_local;
     let velocity = container.point_velocity(outflow_local, world.dt);
     // Start just outside the rim, away from the mouth's centre, so the wall below F is clear.
-    let mouth = container.cavity.mouth();
+    let mouth = container.cavity().mouth();
     let outward = (outflow_local - mouth.centroid).normalize_or_zero();
     let p_start = container.pose.to_world(outflow_local + outward * 1e-3);
     let dt = world.dt;

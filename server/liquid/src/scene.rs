@@ -2,6 +2,7 @@
 //! Owns the scene types and their validation errors; knows nothing of JSON or files.
 
 use crate::Pose;
+pub use crate::geometry::concave_shapes::BoxRegion;
 use glam::DVec3;
 
 /// How an over-full container releases its excess (eqs. 2.18-2.19).
@@ -55,6 +56,70 @@ pub enum Shape {
         triangles: Vec<[u32; 3]>,
         mouth: Vec<u32>,
     },
+    /// A concave cavity given as its convex regions (section 4): one closed convex mesh per
+    /// region, exactly one without a parent (the mouth region). Optionally the whole cavity,
+    /// whose volume the regions must add up to.
+    Regions {
+        regions: Vec<RegionMesh>,
+        whole: Option<(Vec<DVec3>, Vec<[u32; 3]>)>,
+    },
+    /// A tree of axis-aligned boxes touching face to face (see
+    /// `geometry::concave_shapes::box_regions`); `mouth` is an (x, z) rectangle on the root
+    /// box's top face, or the whole top face.
+    BoxTree {
+        boxes: Vec<BoxRegion>,
+        mouth: Option<((f64, f64), (f64, f64))>,
+    },
+    /// Bulb and neck: two regions.
+    VolumetricFlask {
+        bulb_radius: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        segments: u32,
+    },
+    /// Body, shoulder and neck: three regions.
+    Bottle {
+        body_radius: f64,
+        body_height: f64,
+        shoulder_height: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        segments: u32,
+    },
+    /// Two arms (the left one open) joined by a bottom: three regions.
+    UTube {
+        width: f64,
+        height: f64,
+        gap: f64,
+        bottom_height: f64,
+    },
+    /// An upright arm and a foot along +x: two regions.
+    LVessel {
+        arm_width: f64,
+        height: f64,
+        foot_length: f64,
+        foot_height: f64,
+    },
+    /// A flask whose neck has a side arm: the neck with two children (bulb and arm).
+    BranchedFlask {
+        bulb_radius: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        arm_height: f64,
+        arm_width: f64,
+        arm_length: f64,
+        segments: u32,
+    },
+}
+
+/// One region of [`Shape::Regions`]: a closed convex mesh; `parent_faces` are its faces on the
+/// connection to `parent` (for the mouth region, `parent` is `None` and they are the mouth).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionMesh {
+    pub vertices: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub parent_faces: Vec<u32>,
+    pub parent: Option<u32>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +130,10 @@ pub struct ContainerSpec {
     pub shape: Shape,
     pub pose: Pose,
     pub volume_ml: f64,
+    /// Walls that pass no gas (section 4, air inflow 3.14-3.16): liquid leaves a region only
+    /// while air can enter it, so an upturned bottle holds, then glugs. `false`: walls pass
+    /// gas and liquid leaves freely (the thesis's default).
+    pub gas_tight_walls: bool,
 }
 
 /// A tap: emits particles at `position` with `velocity` at `rate_ml_per_s` while `on`.
@@ -135,6 +204,11 @@ pub enum SceneError {
         container: String,
         error: crate::MeshError,
     },
+    /// A concave shape's regions are not valid (section 4).
+    Regions {
+        container: String,
+        error: crate::geometry::RegionError,
+    },
     /// More than `limit` of something (containers, sources) for one world.
     TooMany {
         kind: &'static str,
@@ -149,6 +223,9 @@ impl std::fmt::Display for SceneError {
             SceneError::DuplicateId { kind, id } => write!(f, "two {kind}s have the id {id:?}"),
             SceneError::Shape { container, error } => {
                 write!(f, "container {container:?}: shape: {error}")
+            }
+            SceneError::Regions { container, error } => {
+                write!(f, "container {container:?}: regions: {error}")
             }
             SceneError::TooMany { kind, limit } => write!(f, "more than {limit} {kind}s"),
         }

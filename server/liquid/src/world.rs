@@ -236,6 +236,11 @@ impl World {
         let spilled = capture::advance_particles(self, start, end);
         self.counts.spilled += spilled;
         dipping::interact(self);
+        // Section 4: flow between a concave container's regions and their levels (3.2-3.5,
+        // 3.14-3.16) before the outflow from the mouth.
+        for container in &mut self.containers {
+            container.settle_before_outflow();
+        }
         outflow::pour(self, end);
         self.settle_levels();
         self.time = end;
@@ -278,10 +283,12 @@ impl World {
     /// Every container's surface height from its volume, or from the dipping solve.
     fn settle_levels(&mut self) {
         for i in 0..self.containers.len() {
-            let solved = self
-                .dipping
-                .is_host(i)
-                .then(|| dipping::host_surface_y(&self.containers, &self.dipping, i));
+            let solved = self.dipping.is_host(i).then(|| {
+                (
+                    self.dipping.host_region(i),
+                    dipping::host_surface_y(&self.containers, &self.dipping, i),
+                )
+            });
             self.containers[i].derive_level(solved);
         }
     }

@@ -16,6 +16,7 @@ fn basin(volume_ml: f64) -> ContainerSpec {
         shape: Shape::Box { size: BASIN },
         pose: Pose::new(DVec3::ZERO, DQuat::IDENTITY),
         volume_ml,
+        gas_tight_walls: false,
     }
 }
 

@@ -33,6 +33,12 @@ fn drift_stays_at_rounding_level_over_a_million_steps() {
     let ledger = world.ledger();
     let total = ledger.initial_ml + ledger.emitted_ml;
     assert!(ledger.emitted_ml > 50_000.0, "a long run: {ledger:?}");
-    assert!(ledger.spilled_ml > 0.0 && volume(&world, "catcher") > 0.0, "liquid went everywhere: {ledger:?}");
-    assert!(worst <= 1e-10 * total, "worst drift {worst} mL of {total} mL");
+    assert!(
+        ledger.spilled_ml > 0.0 && volume(&world, "catcher") > 0.0,
+        "liquid went everywhere: {ledger:?}"
+    );
+    assert!(
+        worst <= 1e-10 * total,
+        "worst drift {worst} mL of {total} mL"
+    );
 }

@@ -347,6 +347,7 @@ impl SceneJson {
                     shape: c.shape.to_shape(&format!("containers[{i}].shape"))?,
                     pose: c.pose.to_pose(&format!("containers[{i}].pose"))?,
                     volume_ml: c.volume_ml,
+                    gas_tight_walls: false,
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;

@@ -10,15 +10,18 @@
 //!   levels to build them.
 
 mod clip;
+pub mod concave_shapes;
 mod kernel;
 mod level;
 mod mesh;
+pub mod regions;
 pub mod shapes;
 mod table;
 
 use glam::DVec3;
 
 pub use mesh::Cavity;
+pub use regions::{Connection, Region, RegionError, RegionTree};
 pub use table::{EXACT_FACE_LIMIT, LevelMethod, LevelModel};
 
 /// A plane `normal · x = offset`, normal unit and pointing out of the cavity.

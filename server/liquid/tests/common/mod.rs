@@ -18,6 +18,7 @@ pub fn cup(id: &str, position: DVec3, volume_ml: f64, movable: bool) -> Containe
         },
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml,
+        gas_tight_walls: false,
     }
 }
 
