@@ -1,0 +1,275 @@
+//! Load bench (not a test): N observer sockets on loopback against the real `pourlab` binary,
+//! a few of them deliberately slow readers and one that never reads.
+//!
+//! `cargo bench -p pourlab --bench load [-- --clients 10,100,500 --seconds 5 --slow 3]`
+//!
+//! Reported per N, over the fast clients:
+//! - frames/s received per client, and kB/s per client (WebSocket payload bytes);
+//! - frame latency percentiles, as the fan-out delay: a frame's arrival at a client minus its
+//!   first arrival at any client (frames are identified by their step). Frames carry no wall
+//!   time, and simulated time drifts from wall time whenever the loop drops steps, so this is
+//!   the part of the latency that grows with clients: queueing behind other sockets;
+//! - the server's CPU from /proc/PID/stat (utime + stime) over the run, in % of one core;
+//! - frames the slow readers received per second (the server skips frames for them: latest wins)
+//!   and how many frames the server counted as dropped (`/metrics`);
+//! - steps the server's loop dropped (bounded catch-up) during the run: 0 means the world kept
+//!   real time under the load.
+
+use futures_util::StreamExt;
+use std::collections::HashMap;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use tokio_tungstenite::tungstenite::Message;
+
+struct Args {
+    clients: Vec<usize>,
+    seconds: f64,
+    slow: usize,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        clients: vec![10, 100, 500],
+        seconds: 5.0,
+        slow: 3,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().unwrap_or_else(|| panic!("{flag} needs a value"));
+        match flag.as_str() {
+            "--clients" => {
+                a.clients = value()
+                    .split(',')
+                    .map(|n| n.parse().expect("a number"))
+                    .collect()
+            }
+            "--seconds" => a.seconds = value().parse().expect("seconds"),
+            "--slow" => a.slow = value().parse().expect("a number"),
+            // cargo bench passes --bench; anything else is a mistake worth hearing about.
+            "--bench" => {}
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    a
+}
+
+fn start_server() -> (Child, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pourlab"))
+        .args([
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--no-auth",
+            "--max-clients",
+            "2000",
+            "--web",
+            "/nonexistent",
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("starting pourlab");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let addr = line
+        .split("http://")
+        .nth(1)
+        .expect("start-up line")
+        .split('/')
+        .next()
+        .unwrap()
+        .to_string();
+    (child, addr)
+}
+
+fn cpu_ticks(pid: u32) -> u64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("/proc/PID/stat");
+    // Fields after the command name (which may hold spaces) start at state (field 3).
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap()
+}
+
+fn clock_ticks_per_second() -> f64 {
+    let out = Command::new("getconf")
+        .arg("CLK_TCK")
+        .output()
+        .expect("getconf");
+    String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .unwrap_or(100.0)
+}
+
+fn metric(addr: &str, name: &str) -> f64 {
+    let mut s = TcpStream::connect(addr).unwrap();
+    write!(
+        s,
+        "GET /metrics HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut body = String::new();
+    s.read_to_string(&mut body).unwrap();
+    body.lines()
+        .find_map(|l| l.strip_prefix(name).and_then(|v| v.strip_prefix(' ')))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0)
+}
+
+#[derive(Default)]
+struct Seen {
+    frames: u64,
+    bytes: u64,
+    /// (step, arrival in s since the run's start) of every frame
+    arrivals: Vec<(u64, f64)>,
+}
+
+enum Reader {
+    Fast,
+    Slow,
+    Stuck,
+}
+
+async fn observe(url: String, kind: Reader, start: Instant, from: Instant, until: Instant) -> Seen {
+    let (mut ws, _) = tokio_tungstenite::connect_async(&url)
+        .await
+        .expect("connect");
+    let mut seen = Seen::default();
+    if let Reader::Stuck = kind {
+        tokio::time::sleep_until(until.into()).await;
+        return seen;
+    }
+    // `timeout_at` returns a ready message even after the deadline: check the clock too.
+    while Instant::now() < until {
+        let Ok(Some(Ok(m))) = tokio::time::timeout_at(until.into(), ws.next()).await else {
+            break;
+        };
+        let Message::Binary(b) = m else { continue };
+        if Instant::now() >= from {
+            let step = u64::from_le_bytes(b[16..24].try_into().unwrap());
+            seen.frames += 1;
+            seen.bytes += b.len() as u64;
+            seen.arrivals.push((step, start.elapsed().as_secs_f64()));
+        }
+        if let Reader::Slow = kind {
+            tokio::time::sleep(Duration::from_millis(250)).await;
+        }
+    }
+    seen
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+fn main() {
+    let args = args();
+    let (mut server, addr) = start_server();
+    let pid = server.id();
+    let tck = clock_ticks_per_second();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    println!(
+        "{:>7} {:>5} {:>10} {:>8} {:>8} {:>8} {:>10} {:>9} {:>10} {:>10} {:>10}",
+        "clients",
+        "slow",
+        "frames/s",
+        "p50 ms",
+        "p95 ms",
+        "p99 ms",
+        "kB/s/cli",
+        "srv CPU%",
+        "slow fr/s",
+        "fr dropped",
+        "steps drop"
+    );
+    for &n in &args.clients {
+        let slow = args.slow.min(n.saturating_sub(2));
+        let stuck = usize::from(n > slow + 1);
+        let url = format!("ws://{addr}/ws");
+        let (seen, cpu, dropped, steps_dropped) = runtime.block_on(async {
+            let connect_time = Duration::from_secs_f64(1.0 + n as f64 / 250.0);
+            let start = Instant::now();
+            let until = start + connect_time + Duration::from_secs_f64(args.seconds);
+            let tasks: Vec<_> = (0..n)
+                .map(|i| {
+                    let kind = if i < slow {
+                        Reader::Slow
+                    } else if i < slow + stuck {
+                        Reader::Stuck
+                    } else {
+                        Reader::Fast
+                    };
+                    tokio::spawn(observe(
+                        url.clone(),
+                        kind,
+                        start,
+                        start + connect_time,
+                        until,
+                    ))
+                })
+                .collect();
+            // Measure once everyone is connected and past the first full frame.
+            tokio::time::sleep(connect_time).await;
+            let steps_dropped0 = metric(&addr, "pourlab_steps_dropped_total");
+            let (cpu0, dropped0, t0) = (
+                cpu_ticks(pid),
+                metric(&addr, "pourlab_frames_dropped_total"),
+                Instant::now(),
+            );
+            let mut seen = Vec::new();
+            for t in tasks {
+                seen.push(t.await.unwrap());
+            }
+            let wall = t0.elapsed().as_secs_f64();
+            let cpu = (cpu_ticks(pid) - cpu0) as f64 / tck / wall * 100.0;
+            let dropped = metric(&addr, "pourlab_frames_dropped_total") - dropped0;
+            let steps_dropped = metric(&addr, "pourlab_steps_dropped_total") - steps_dropped0;
+            (seen, cpu, dropped, steps_dropped)
+        });
+        let fast = &seen[slow + stuck..];
+        let frames: u64 = fast.iter().map(|s| s.frames).sum();
+        let bytes: u64 = fast.iter().map(|s| s.bytes).sum();
+        let mut first: HashMap<u64, f64> = HashMap::new();
+        for &(step, at) in fast.iter().flat_map(|s| &s.arrivals) {
+            first
+                .entry(step)
+                .and_modify(|t| *t = t.min(at))
+                .or_insert(at);
+        }
+        let mut ms: Vec<f64> = fast
+            .iter()
+            .flat_map(|s| &s.arrivals)
+            .map(|(step, at)| (at - first[step]) * 1e3)
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        let per_client_s = fast.len() as f64 * args.seconds;
+        let slow_rate = seen[..slow].iter().map(|s| s.frames).sum::<u64>() as f64
+            / (slow.max(1) as f64 * args.seconds);
+        println!(
+            "{:>7} {:>5} {:>10.1} {:>8.2} {:>8.2} {:>8.2} {:>10.1} {:>9.1} {:>10.1} {:>10} {:>10}",
+            n,
+            slow,
+            frames as f64 / per_client_s,
+            percentile(&ms, 0.50),
+            percentile(&ms, 0.95),
+            percentile(&ms, 0.99),
+            bytes as f64 / per_client_s / 1e3,
+            cpu,
+            slow_rate,
+            dropped,
+            steps_dropped
+        );
+    }
+    let _ = server.kill();
+    let _ = server.wait();
+}
