@@ -110,3 +110,46 @@ async fn the_viewers_files_are_served_from_the_web_dir() {
     drop(server);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A stalled process (here: SIGSTOP for 0.6 s) comes back by dropping steps, a bounded
+/// catch-up, not by running every missed step and falling further behind.
+#[tokio::test]
+async fn a_stall_drops_steps_instead_of_spiralling() {
+    let server = Pourlab::start(&[]);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let before = server.state().await;
+    let signal = |sig: &str| {
+        let ok = std::process::Command::new("kill")
+            .args([sig, &server.pid().to_string()])
+            .status();
+        assert!(ok.is_ok_and(|s| s.success()));
+    };
+    signal("-STOP");
+    std::thread::sleep(Duration::from_millis(600));
+    signal("-CONT");
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let after = server.state().await;
+    let dropped = after["report"]["steps_dropped"].as_u64().unwrap()
+        - before["report"]["steps_dropped"].as_u64().unwrap();
+    assert!(
+        dropped >= 400,
+        "about 600 - 2 frames' worth of steps dropped, got {dropped}"
+    );
+    let metrics = server.get("/metrics").await.body;
+    let counted: f64 = metrics
+        .lines()
+        .find_map(|l| l.strip_prefix("pourlab_steps_dropped_total "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(counted >= dropped as f64);
+    // Running again at the fixed rate.
+    let t0 = server.state().await["step"].as_u64().unwrap();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let t1 = server.state().await["step"].as_u64().unwrap();
+    assert!(
+        (350..=650).contains(&(t1 - t0)),
+        "about 500 steps in 0.5 s, got {}",
+        t1 - t0
+    );
+}

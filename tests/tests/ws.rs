@@ -304,3 +304,31 @@ async fn limits_are_refused_with_a_close_code_and_reason() {
         .body;
     assert!(metrics.contains("pourlab_clients 3"), "{metrics}");
 }
+
+#[tokio::test]
+async fn a_new_scene_sends_a_new_hello_then_a_full_frame() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    hello(&mut ws).await;
+    frame(&mut ws).await.unwrap();
+    let mut scene = server.get("/api/scene").await.json();
+    scene["containers"].as_array_mut().unwrap().truncate(1);
+    assert_eq!(
+        server
+            .send("PUT", "/api/scene", Some(&scene.to_string()))
+            .await
+            .status,
+        200
+    );
+    let again = client::text(&mut ws).await;
+    assert_eq!(again["type"], "hello");
+    assert_eq!(again["containers"].as_array().unwrap().len(), 1);
+    let first = frame(&mut ws).await.unwrap();
+    assert!(first.resync(), "drop everything and start again");
+    assert_eq!(first.containers.len(), 1);
+    assert!(
+        first.step < 200,
+        "the new world starts from step 0: {}",
+        first.step
+    );
+}

@@ -42,6 +42,13 @@ pub async fn run(
     let listener = tokio::net::TcpListener::bind(config.bind).await?;
     let addr = listener.local_addr()?;
     let server = Server::start(&config)?;
+    if (f64::from(config.rate) * config.scene.dt - 1.0).abs() > 1e-9 {
+        tracing::warn!(
+            rate = config.rate,
+            dt = config.scene.dt,
+            "--rate × the scene's dt is not 1: simulated time will not run at wall-clock speed"
+        );
+    }
     let control = match server.state.token() {
         Some(token) => format!("http://{addr}/?token={token}"),
         None => format!("http://{addr}/ (no auth)"),

@@ -349,6 +349,7 @@ impl Sim {
                 if !self.paused && behind > run {
                     let dropped = behind - run;
                     self.steps_dropped += dropped;
+                    tracing::debug!(dropped, "behind the fixed rate: steps dropped");
                     self.metrics
                         .steps_dropped_total
                         .fetch_add(dropped, Ordering::Relaxed);
@@ -461,7 +462,13 @@ impl Sim {
 
     fn expire_grabs(&mut self, now: Instant) {
         for hold in &mut self.holds {
-            if hold.is_some_and(|h| now - h.last_heard > GRAB_TIMEOUT) {
+            if let Some(h) = hold
+                && now - h.last_heard > GRAB_TIMEOUT
+            {
+                tracing::info!(
+                    slot = h.slot,
+                    "grab lapsed after {GRAB_TIMEOUT:?} of silence"
+                );
                 *hold = None;
             }
         }
@@ -602,6 +609,11 @@ impl Sim {
                     scene: self.scene.clone(),
                 };
                 self.scene_tx.send_replace(Arc::new(info));
+                tracing::info!(
+                    generation = self.generation,
+                    containers = count,
+                    "new world"
+                );
                 let _ = reply.send(Ok(self.status()));
             }
             SimInput::State { reply } => {

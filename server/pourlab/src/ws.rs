@@ -87,6 +87,7 @@ fn take_slot(state: &AppState) -> Option<u16> {
 }
 
 async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
+    tracing::info!(reason, "WebSocket client refused");
     state.metrics.clients_refused_total.fetch_add(1, Relaxed);
     let _ = tokio::time::timeout(SEND_TIMEOUT, socket.send(close(CLOSE_POLICY, reason))).await;
 }
@@ -110,6 +111,7 @@ async fn client(socket: WebSocket, state: AppState, controller: bool) {
             None => return refuse(socket, &state, "no controller slot free").await,
         }
     }
+    tracing::debug!(controller, slot = ?seat.slot, "WebSocket client connected");
     let (sink, mut stream) = socket.split();
     // The reader's replies and closes go through the writer, which owns the sink.
     let (replies, replies_rx) = mpsc::channel(16);
@@ -310,6 +312,7 @@ async fn read(
                 "more than {} messages per second",
                 limits.max_messages_per_s
             );
+            tracing::info!(reason, "WebSocket client closed");
             let _ = replies.send(close(CLOSE_POLICY, &reason)).await;
             return;
         }
@@ -321,6 +324,7 @@ async fn read(
         if size > limits.max_message_bytes {
             state.metrics.clients_refused_total.fetch_add(1, Relaxed);
             let reason = format!("message over {} bytes", limits.max_message_bytes);
+            tracing::info!(reason, "WebSocket client closed");
             let _ = replies.send(close(CLOSE_TOO_BIG, &reason)).await;
             return;
         }
