@@ -290,6 +290,14 @@ async fn bad_input_is_refused_and_the_world_is_unharmed() {
     );
 
     let scene = "/api/scene";
+    let huge = format!(r#"{{"containers": [], "pad": "{}"}}"#, "x".repeat(5 << 20));
+    let r = server.send("PUT", scene, Some(&huge)).await;
+    assert_eq!(
+        (r.status, r.error_kind().as_str()),
+        (413, "too_large"),
+        "{}",
+        r.body
+    );
     let wrong_type = r#"{"containers": [{"id": "a", "shape": {"cylinder": {"radius": "wide", "height": 0.1, "segments": 8}}, "pose": {"position": [0,0,0]}}]}"#;
     check(
         &server,
