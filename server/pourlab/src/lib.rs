@@ -24,6 +24,7 @@ pub mod web;
 pub mod wire;
 pub mod ws;
 
+use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io::Write;
 use std::time::Duration;
@@ -59,6 +60,12 @@ pub async fn run(
     tracing::info!(%addr, rate = config.rate, stream_rate = config.stream_rate, "serving");
 
     let mut stopping = server.state.shutdown.clone();
+    // Frames are small and latency matters more than packing them: no Nagle delay.
+    let listener = listener.tap_io(|tcp| {
+        if let Err(e) = tcp.set_nodelay(true) {
+            tracing::debug!("TCP_NODELAY: {e}");
+        }
+    });
     let serve = axum::serve(listener, app(server.state.clone()))
         .with_graceful_shutdown(async move {
             let _ = stopping.wait_for(|stop| *stop).await;
