@@ -3,6 +3,7 @@
 //! far behind) and a reader that turns controller messages into `SimInput`s. Owns the client
 //! limits. A slow client only slows its own writer: the sim never waits for a socket.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
@@ -17,7 +18,7 @@ use crate::app::AppState;
 use crate::auth::token_matches;
 use crate::errors::ApiError;
 use crate::sim::{SimError, SimInput};
-use crate::wire::merge;
+use crate::wire::{Frame, merge};
 
 /// A send that takes longer than this means the client has stopped reading: drop it.
 const SEND_TIMEOUT: Duration = Duration::from_secs(10);
@@ -94,6 +95,7 @@ async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
 
 async fn client(socket: WebSocket, state: AppState, controller: bool) {
     let count = state.metrics.clients.fetch_add(1, Relaxed) + 1;
+    // Dropped last, when the client is gone: frees its count and slot.
     let mut seat = Seat {
         state: state.clone(),
         slot: None,
@@ -121,15 +123,18 @@ async fn client(socket: WebSocket, state: AppState, controller: bool) {
             // Let the writer send its close, and read on until the client answers it: closing
             // with unread input would reset the connection and lose the close frame.
             let _ = tokio::time::timeout(Duration::from_secs(1), &mut writer).await;
-            let drain = async { while let Some(Ok(m)) = stream.next().await {
-                if matches!(m, Message::Close(_)) { break }
-            } };
+            let drain = async {
+                while let Some(Ok(m)) = stream.next().await {
+                    if matches!(m, Message::Close(_)) {
+                        break;
+                    }
+                }
+            };
             let _ = tokio::time::timeout(Duration::from_secs(1), drain).await;
         }
         _ = &mut writer => {}
     }
     writer.abort();
-    drop(seat);
 }
 
 type Sink = futures_util::stream::SplitSink<WebSocket, Message>;
@@ -214,7 +219,7 @@ fn next_messages(
     state: &AppState,
     slot: Option<u16>,
     at: &mut Cursor,
-    frame: &std::sync::Arc<crate::wire::Frame>,
+    frame: &Arc<Frame>,
 ) -> Vec<Message> {
     let metrics = &state.metrics;
     let mut out = Vec::new();
