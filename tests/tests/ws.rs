@@ -332,3 +332,38 @@ async fn a_new_scene_sends_a_new_hello_then_a_full_frame() {
         first.step
     );
 }
+
+/// A client that never reads fills its socket; the world and the other clients go on.
+#[tokio::test]
+async fn a_stuck_client_slows_neither_the_world_nor_others() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    // A fire hose: ~1.8 MB/s of emissions, so the stuck socket's buffers fill in seconds.
+    let r = server
+        .send(
+            "PUT",
+            "/api/sources/tap",
+            Some(r#"{"rate_ml_per_s": 5000}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204);
+    let _stuck = client::connect(&server.ws_url(None)).await;
+    let mut reader = client::connect(&server.ws_url(None)).await;
+    hello(&mut reader).await;
+    let start_step = server.state().await["step"].as_u64().unwrap();
+    let started = Instant::now();
+    let mut frames = 0;
+    while started.elapsed() < Duration::from_secs(3) {
+        frame(&mut reader).await.unwrap();
+        frames += 1;
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let steps = server.state().await["step"].as_u64().unwrap() - start_step;
+    assert!(
+        frames as f64 / elapsed > 40.0,
+        "the reader got {frames} frames in {elapsed:.1} s"
+    );
+    assert!(
+        steps as f64 > 0.8 * 1000.0 * elapsed,
+        "the world ran {steps} steps in {elapsed:.1} s"
+    );
+}
