@@ -277,3 +277,36 @@ async fn health_metrics_and_the_built_in_page_answer() {
     assert_eq!(server.get("/no/such/file.js").await.status, 404);
     assert_eq!(server.get("/../Cargo.toml").await.status, 404);
 }
+
+/// Scripts get the same world twice: a reset, the same path and taps, the same steps.
+#[tokio::test]
+async fn a_scripted_run_replays_bit_for_bit() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    pause(&server).await;
+    let mut runs = Vec::new();
+    for _ in 0..2 {
+        assert_eq!(
+            server.send("POST", "/api/sim/reset", None).await.status,
+            200
+        );
+        let path = json!({"keyframes": [
+            {"t": 0.3, "position": [0.12, 0.05, 0.0]},
+            {"t": 0.8, "position": [0.0, 0.2, 0.0], "tilt_deg": {"theta": 100}}
+        ]});
+        let r = server
+            .send("POST", "/api/containers/cup/path", Some(&path.to_string()))
+            .await;
+        assert_eq!(r.status, 200, "{}", r.body);
+        step(&server, 400).await;
+        let r = server
+            .send("PUT", "/api/sources/tap", Some(r#"{"rate_ml_per_s": 150}"#))
+            .await;
+        assert_eq!(r.status, 204);
+        step(&server, 900).await;
+        let mut state = server.state().await;
+        state["generation"] = json!(null);
+        runs.push(state);
+    }
+    assert_eq!(runs[0], runs[1]);
+    assert!(runs[0]["ledger"]["emitted_ml"].as_f64().unwrap() > 100.0);
+}
