@@ -12,6 +12,8 @@ use glam::DVec3;
 pub(crate) const LEVEL_EPS_M: f64 = 1e-9;
 /// Volumes below this (mL) count as empty, and flows below it are not made.
 const EMPTY_ML: f64 = 1e-12;
+/// A region holding less than this fraction of its capacity shows no surface.
+const SLIVER: f64 = 1e-9;
 /// Bound on the flow-and-unify passes per settle (each pass moves liquid one face further).
 const MAX_PASSES: usize = 64;
 
@@ -70,6 +72,8 @@ pub(crate) struct RegionDerived {
     pub outflow_world: DVec3,
     /// World height of its liquid surface (its bottom when empty).
     pub level_y: f64,
+    /// What it keeps when the mouth's level group pours down to F (its share of V_m).
+    pub keep_ml: f64,
 }
 
 /// One region's liquid, as a viewer or server shows it (section 4, 3.6-3.13).
@@ -415,6 +419,35 @@ impl Container {
         }
     }
 
+    /// Takes poured liquid out (eq. 2.19): from each region of the mouth's level group, what
+    /// it holds above what it keeps (its share of V_m), in region order; then as
+    /// `remove_from_group` for any rest (the weir law pours less than the excess).
+    pub(crate) fn remove_poured(&mut self, ml: f64) {
+        if !self.is_concave() {
+            self.remove_from_group(0, ml);
+            return;
+        }
+        let ml = ml.min(self.volume_ml).max(0.0);
+        let g0 = self.groups[self.root];
+        let mut left = ml;
+        for k in 0..self.region_ml.len() {
+            if left <= 0.0 {
+                break;
+            }
+            if self.groups[k] == g0 {
+                let surplus = (self.region_ml[k] - self.region_derived[k].keep_ml).max(0.0);
+                let take = left.min(surplus);
+                self.region_ml[k] -= take;
+                left -= take;
+            }
+        }
+        self.volume_ml -= ml - left;
+        if left > 0.0 {
+            let root = self.root;
+            self.remove_from_group(root, left);
+        }
+    }
+
     /// Region of the cavity containing the local point, for dipping into a concave host.
     pub(crate) fn region_at(&self, local: DVec3) -> Option<usize> {
         if !self.is_concave() {
@@ -584,16 +617,28 @@ impl Container {
         let sum: f64 = self.region_ml.iter().sum();
         let root = self.root;
         self.region_ml[root] = (self.region_ml[root] + self.volume_ml - sum).max(0.0);
-        // V_m (3.2.2, 2.18): the mouth's level group holds up to F; the rest stays.
+        // V_m (3.2.2, 2.18): the mouth's level group, computed as a whole, holds what lies
+        // below F, except that a region keeps what lies below the highest connection
+        // outflow point on its way to the mouth (as the level falls to F, the group splits
+        // there); regions of other groups keep all they hold.
         let f_y = self.derived.outflow_world.y;
         let g0 = self.groups[root];
         let mut max_volume = 0.0;
         for k in 0..self.region_ml.len() {
-            max_volume += if self.groups[k] == g0 {
-                self.region_volume_below_world(k, f_y)
+            let keep = if self.groups[k] == g0 {
+                let mut cut = f_y;
+                let mut at = k;
+                while let Some(c) = self.regions.regions()[at].parent_connection {
+                    cut = cut.max(self.connection_range[c as usize].0);
+                    at = self.regions.connections()[c as usize].parent as usize;
+                }
+                self.region_volume_below_world(k, cut)
+                    .min(self.region_ml[k])
             } else {
                 self.region_ml[k]
             };
+            self.region_derived[k].keep_ml = keep;
+            max_volume += keep;
         }
         self.derived.max_volume_ml = max_volume;
         self.update_states();
@@ -806,11 +851,14 @@ impl Container {
                     self.groups[k] == g && self.region_derived[k].level_y > d.top_y + LEVEL_EPS_M
                 })
             };
+            let capacity_ml = self.regions.regions()[r].cavity.volume() * ML_PER_M3;
+            // A sliver left by rounding at a horizontal face is no pool.
+            let holds = v > EMPTY_ML.max(SLIVER * capacity_ml);
             self.states[r] = RegionState {
                 volume_ml: v,
-                capacity_ml: self.regions.regions()[r].cavity.volume() * ML_PER_M3,
-                surface_y: (v > EMPTY_ML).then_some(d.level_y),
-                has_surface: v > EMPTY_ML && !covered,
+                capacity_ml,
+                surface_y: holds.then_some(d.level_y),
+                has_surface: holds && !covered,
                 level_group: self.groups[r],
                 surface_group: None,
                 outflow_point: d.outflow_world,

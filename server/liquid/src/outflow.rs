@@ -69,8 +69,7 @@ fn weir_rate_m3_per_s(container: &Container, cd: f64, gravity: f64, head: f64) -
 fn release(world: &mut World, c: usize, released: f64, end: f64) {
     let n = world.particles_per_ml;
     let container = &mut world.containers[c];
-    let root = container.mouth_region();
-    container.remove_from_group(root, released);
+    container.remove_poured(released);
     let owed_ml = container.outflow_carry_ml + released;
     let mut whole = (owed_ml * n).floor() as u64;
     let room = MAX_PARTICLES.saturating_sub(world.particles.len()) as u64;

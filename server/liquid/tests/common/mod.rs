@@ -1,6 +1,8 @@
 //! Scenes and checks shared by the world tests.
 #![allow(dead_code)] // each test binary uses a different part of this module
 
+pub mod concave;
+
 use glam::{DQuat, DVec3};
 use liquid::{ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
 
