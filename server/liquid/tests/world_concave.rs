@@ -340,13 +340,20 @@ fn branched_flask_splits_into_two_pockets_and_rejoins_when_righted() {
     assert!(states[bulb].has_surface && states[arm].has_surface);
     assert_ne!(states[bulb].surface_group, states[arm].surface_group);
     let held = c.volume_ml();
+    // The regions hold the liquid but the fraction of a particle owed to the outflow.
+    let in_regions: f64 = states.iter().map(|s| s.volume_ml).sum();
     world.set_pose(0, tilt(position, 0.0)).unwrap();
     run(&mut world, 5);
     let c = &world.containers()[0];
     let states = c.region_states();
     close(c.volume_ml(), held, 1e-9, "righting pours nothing");
     close(states[arm].volume_ml, 0.0, 1e-6, "the arm empties");
-    close(states[bulb].volume_ml, held, 1e-6, "all in the bulb again");
+    close(
+        states[bulb].volume_ml,
+        in_regions,
+        1e-6,
+        "all in the bulb again",
+    );
     assert_levels_consistent(c, 0.05);
 }
 
