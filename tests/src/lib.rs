@@ -51,11 +51,8 @@ pub struct Pourlab {
 impl Pourlab {
     /// `pourlab serve --bind 127.0.0.1:0 ARGS...`; waits for the start-up line.
     pub fn start(args: &[&str]) -> Pourlab {
-        static NEXT: AtomicU32 = AtomicU32::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let stderr =
-            std::env::temp_dir().join(format!("pourlab-e2e-{}-{n}.log", std::process::id()));
-        let mut child = Command::new(binary())
+        let mut command = Command::new(binary());
+        command
             .args(["serve", "--bind", "127.0.0.1:0"])
             // No viewer unless the test gives one: the built-in page is what tests expect.
             .args(if args.contains(&"--web") {
@@ -64,8 +61,19 @@ impl Pourlab {
                 &["--web", "/nonexistent-web-dir"][..]
             })
             .args(args)
+            .env_remove("POURLAB_TOKEN");
+        Pourlab::launch(command)
+    }
+
+    /// Starts `command` (the `pourlab` binary with whatever arguments, environment and working
+    /// directory the test chose) and waits for the start-up line.
+    pub fn launch(mut command: Command) -> Pourlab {
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let stderr =
+            std::env::temp_dir().join(format!("pourlab-e2e-{}-{n}.log", std::process::id()));
+        let mut child = command
             .env("RUST_LOG", "info")
-            .env_remove("POURLAB_TOKEN")
             .stdout(Stdio::piped())
             .stderr(std::fs::File::create(&stderr).expect("log file"))
             .spawn()

@@ -310,3 +310,28 @@ async fn a_scripted_run_replays_bit_for_bit() {
     assert_eq!(runs[0], runs[1]);
     assert!(runs[0]["ledger"]["emitted_ml"].as_f64().unwrap() > 100.0);
 }
+
+#[tokio::test]
+async fn built_in_scenes_are_listed_and_load_through_put_scene() {
+    let server = Pourlab::start(&[]);
+    let list = server.get("/api/scenes").await;
+    assert_eq!(list.status, 200, "{}", list.body);
+    let names: Vec<_> = list
+        .json()
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap().to_string())
+        .collect();
+    for name in ["thesis", "pour", "scoop"] {
+        assert!(names.iter().any(|n| n == name), "{name} in {names:?}");
+    }
+    let scoop = server.get("/api/scenes/scoop").await;
+    assert_eq!(scoop.status, 200, "{}", scoop.body);
+    let put = server.send("PUT", "/api/scene", Some(&scoop.body)).await;
+    assert_eq!(put.status, 200, "{}", put.body);
+    assert_eq!(server.get("/api/scene").await.json(), scoop.json());
+    let missing = server.get("/api/scenes/no-such").await;
+    assert_eq!(missing.status, 404, "{}", missing.body);
+    assert!(missing.body.contains("no-such"), "{}", missing.body);
+}

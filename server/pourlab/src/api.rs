@@ -54,6 +54,8 @@ impl Modify for BearerAuth {
 pub fn routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(get_scene, put_scene))
+        .routes(routes!(list_scenes))
+        .routes(routes!(get_built_in_scene))
         .routes(routes!(get_state))
         .routes(routes!(put_pose))
         .routes(routes!(post_path, delete_path))
@@ -111,6 +113,41 @@ impl<S: Send + Sync, T: DeserializeOwned, const LIMIT: usize> FromRequest<S>
     responses((status = 200, body = SceneJson)))]
 async fn get_scene(State(state): State<AppState>) -> Json<SceneJson> {
     Json(state.sim.scene.borrow().scene.as_ref().clone())
+}
+
+/// A built-in scene's name and what it shows.
+#[derive(Serialize, ToSchema)]
+struct BuiltInScene {
+    name: &'static str,
+    about: &'static str,
+}
+
+/// The built-in scenes (the viewer's scene choice); load one with `GET /api/scenes/{name}`
+/// and `PUT /api/scene`.
+#[utoipa::path(get, path = "/api/scenes", tag = "scene",
+    responses((status = 200, body = [BuiltInScene])))]
+async fn list_scenes() -> Json<Vec<BuiltInScene>> {
+    Json(
+        crate::scenes::BUILT_IN
+            .iter()
+            .map(|b| BuiltInScene {
+                name: b.name,
+                about: b.about,
+            })
+            .collect(),
+    )
+}
+
+/// A built-in scene as JSON, ready for `PUT /api/scene`.
+#[utoipa::path(get, path = "/api/scenes/{name}", tag = "scene",
+    params(("name" = String, Path, description = "a name from `GET /api/scenes`")),
+    responses((status = 200, body = SceneJson), (status = 404, body = ErrorBody)))]
+async fn get_built_in_scene(UrlPath(name): UrlPath<String>) -> Result<Json<SceneJson>, ApiError> {
+    if !crate::scenes::BUILT_IN.iter().any(|b| b.name == name) {
+        return Err(ApiError::NotFound(format!("no built-in scene {name:?}")));
+    }
+    let (scene, _) = crate::scenes::load(&name).map_err(|e| ApiError::Invalid(e.to_string()))?;
+    Ok(Json(scene))
 }
 
 /// Replaces the scene (same schema as the scene files). Keeps the paused/running state.

@@ -18,6 +18,8 @@ pub struct Config {
     pub token: Option<String>,
     /// The viewer's built files; a built-in page when there is no `index.html`.
     pub web_dir: PathBuf,
+    /// Where the server writes its files (calibration, recordings).
+    pub data_dir: PathBuf,
     pub limits: Limits,
 }
 

@@ -6,7 +6,7 @@
 //! - [`sim`]: the thread that owns the world; [`path`]: keyframe paths it applies.
 //! - [`api`], [`auth`], [`errors`], [`state`]: the HTTP API, its token, its errors, `/api/state`.
 //! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`.
-//! - [`metrics`], [`web`]: `/metrics` and the viewer's files.
+//! - [`metrics`], [`web`]: `/metrics` and the viewer's files; [`health`]: `pourlab health`.
 
 pub mod api;
 pub mod app;
@@ -14,6 +14,7 @@ pub mod auth;
 pub mod cli;
 pub mod config;
 pub mod errors;
+pub mod health;
 pub mod metrics;
 pub mod path;
 pub mod scene_json;

@@ -19,6 +19,11 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Health(args) => {
+            pourlab::health::check(args.bind)?;
+            println!("healthy");
+            Ok(())
+        }
         Command::Serve(args) => {
             let config = args.into_config()?;
             let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -16,6 +16,7 @@ fn server() -> Server {
         stream_rate: 60,
         token: Some("secret".into()),
         web_dir: "/nonexistent".into(),
+        data_dir: "/nonexistent".into(),
         limits: Limits::default(),
     };
     Server::start(&config).unwrap()

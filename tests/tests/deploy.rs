@@ -1,0 +1,120 @@
+//! The binary run the way the Docker image runs it (docker/Dockerfile): every setting from
+//! `POURLAB_*` variables, the working directory in the data folder, `pourlab health` as the
+//! health check, and SIGTERM (what `docker stop` sends) for a clean exit.
+
+use pourlab_e2e::{Pourlab, binary, run_binary};
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pourlab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The image's environment (Dockerfile `ENV`, compose.yaml `environment`), with port 0 so
+/// that tests can run side by side.
+fn as_the_image_runs_it(data: &PathBuf, web: &PathBuf) -> Command {
+    let mut command = Command::new(binary());
+    command
+        .arg("serve")
+        .current_dir(data)
+        .env("POURLAB_BIND", "0.0.0.0:0")
+        .env("POURLAB_WEB", web)
+        .env("POURLAB_DATA", data)
+        .env("POURLAB_TOKEN", "s3cret")
+        .env("POURLAB_SCENE", "pour")
+        .env("POURLAB_RATE", "500")
+        .env("POURLAB_STREAM_RATE", "25")
+        .env("POURLAB_TRACKER", "");
+    command
+}
+
+#[tokio::test]
+async fn settings_come_from_the_environment_and_sigterm_stops_it_cleanly() {
+    let data = temp_dir("image-data");
+    let web = temp_dir("image-web");
+    std::fs::write(
+        web.join("index.html"),
+        "<!doctype html><title>the image's viewer</title>",
+    )
+    .unwrap();
+    let server = Pourlab::launch(as_the_image_runs_it(&data, &web));
+    assert!(
+        server.base.starts_with("http://0.0.0.0:"),
+        "{}",
+        server.base
+    );
+    assert_eq!(server.token.as_deref(), Some("s3cret"));
+
+    let page = server.get("/").await;
+    assert!(page.body.contains("the image's viewer"), "{}", page.body);
+    let scene = server.get("/api/scene").await.json();
+    let ids: Vec<_> = scene["containers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["id"].as_str().unwrap().to_string())
+        .collect();
+    let (_, pour) = pourlab::scenes::load("pour").unwrap();
+    assert_eq!(ids.len(), pour.containers.len(), "{ids:?}");
+    let paused = server.send("POST", "/api/sim/pause", None).await;
+    assert_eq!(
+        paused.status, 200,
+        "the token from POURLAB_TOKEN: {}",
+        paused.body
+    );
+
+    let mut ws = pourlab_e2e::client::connect(&server.ws_url(None)).await;
+    let hello = pourlab_e2e::client::hello(&mut ws).await;
+    assert_eq!(hello["rate"], 500, "{hello}");
+    assert_eq!(hello["stream_rate"], 25, "{hello}");
+
+    // The image's health check, with the image's POURLAB_BIND (0.0.0.0 means this machine).
+    let port = server.base.rsplit(':').next().unwrap().to_string();
+    let health = Command::new(binary())
+        .arg("health")
+        .env("POURLAB_BIND", format!("0.0.0.0:{port}"))
+        .output()
+        .unwrap();
+    assert!(health.status.success(), "{health:?}");
+
+    let status = tokio::task::spawn_blocking(move || server.terminate(Duration::from_secs(5)))
+        .await
+        .unwrap()
+        .expect("pourlab exits within 5 s of SIGTERM");
+    assert_eq!(status.code(), Some(0));
+    std::fs::remove_dir_all(&data).unwrap();
+    std::fs::remove_dir_all(&web).unwrap();
+}
+
+#[test]
+fn health_fails_clearly_when_no_server_answers() {
+    // A port that was free a moment ago: nothing listens there.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let (code, _, err) = run_binary(&["health", "--bind", &format!("127.0.0.1:{port}")]);
+    assert_ne!(code, Some(0));
+    assert!(err.contains("no server at 127.0.0.1"), "{err}");
+}
+
+#[test]
+fn a_flag_wins_over_its_variable() {
+    let out = Command::new(binary())
+        .args(["serve", "--rate", "100", "--stream-rate", "200"])
+        .env("POURLAB_RATE", "5000")
+        .env("POURLAB_BIND", "127.0.0.1:0")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--stream-rate (200) cannot exceed --rate (100)"),
+        "{err}"
+    );
+}
