@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use liquid::World;
+use liquid::{OutflowLaw, Shape, World};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -52,4 +52,53 @@ fn step_and_pose_input_do_not_allocate_after_warm_up() {
         "{allocations} allocations in 4,000 steps after warm-up"
     );
     assert!(world.ledger().emitted_ml > 0.0 && world.report().deflections > 0);
+
+    // Concave containers (section 4) too, in the same test: the counter is global, so a
+    // second test running in parallel would count this one's allocations.
+    let bottle = Shape::Bottle {
+        body_radius: 0.04,
+        body_height: 0.12,
+        shoulder_height: 0.03,
+        neck_radius: 0.012,
+        neck_height: 0.05,
+        segments: 24,
+    };
+    let mut spec = concave::spec("bottle", bottle, at, 300.0);
+    spec.gas_tight_walls = true;
+    let flask = concave::spec("flask", concave::u_tube(), DVec3::new(-0.2, 0.5, 0.0), 20.0);
+    let tap = tap("tap", DVec3::new(0.05, 0.9, 0.0), 60.0);
+    let mut world = World::new(&scene(
+        vec![spec, flask],
+        vec![tap],
+        OutflowLaw::DEFAULT_WEIR,
+    ))
+    .unwrap();
+    drive_concave(&mut world, 6_000);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    drive_concave(&mut world, 4_000);
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert_eq!(
+        allocations, 0,
+        "{allocations} allocations in 4,000 concave steps after warm-up"
+    );
+    assert!(
+        world.ledger().spilled_ml > 0.0,
+        "the bottle poured: {:?}",
+        world.ledger()
+    );
+}
+
+/// Flips the bottle (index 0) over and back, and rocks the U-tube (index 1).
+fn drive_concave(world: &mut World, steps: usize) {
+    for step in 0..steps {
+        let theta = (step % 3_000) as f64 * 0.06;
+        world
+            .set_pose(0, tilt(DVec3::new(0.05, 0.62, 0.0), theta))
+            .unwrap();
+        let rock = 30.0 * (step as f64 * 0.004).sin();
+        world
+            .set_pose(1, tilt(DVec3::new(-0.2, 0.5, 0.0), rock))
+            .unwrap();
+        world.step();
+    }
 }

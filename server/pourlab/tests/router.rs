@@ -47,6 +47,8 @@ async fn call(
 const ROUTES: &[(&str, &str)] = &[
     ("get", "/api/scene"),
     ("put", "/api/scene"),
+    ("get", "/api/scenes"),
+    ("get", "/api/scenes/{name}"),
     ("get", "/api/state"),
     ("put", "/api/containers/{id}/pose"),
     ("post", "/api/containers/{id}/path"),
@@ -109,14 +111,16 @@ async fn the_openapi_document_lists_every_route_and_schema() {
 async fn every_documented_route_is_routed() {
     let server = server();
     for (method, path) in ROUTES {
-        let uri = path.replace(
-            "{id}",
-            if path.contains("sources") {
-                "tap"
-            } else {
-                "cup"
-            },
-        );
+        let uri = path
+            .replace(
+                "{id}",
+                if path.contains("sources") {
+                    "tap"
+                } else {
+                    "cup"
+                },
+            )
+            .replace("{name}", "pour");
         let method = Method::from_bytes(method.to_uppercase().as_bytes()).unwrap();
         let (status, body) = call(&server, method.clone(), &uri, None).await;
         assert!(
