@@ -37,31 +37,16 @@ export class Api {
     return this.request('POST', path, body);
   }
 
-  /**
-   * The built-in scenes, as [{name, title, scene?}], or null when the server has no list.
-   * Accepts a list of names, a list of objects with `name`, or `{scenes: [...]}`.
-   */
+  /** The built-in scenes (`GET /api/scenes`: [{name, about}]), or null when it fails. */
   async scenes() {
     const res = await this.request('GET', '/api/scenes');
-    if (!res.ok || !res.data) return null;
-    let list = Array.isArray(res.data) ? res.data : res.data.scenes;
-    if (!Array.isArray(list)) return null;
-    list = list
-      .map((s) => (typeof s === 'string' ? { name: s } : s && typeof s.name === 'string' ? s : null))
-      .filter(Boolean)
-      .map((s) => ({ name: s.name, title: s.title || s.description ? `${s.name}` : s.name, scene: s.scene }));
-    return list;
+    return res.ok && Array.isArray(res.data) ? res.data : null;
   }
 
-  /** Replaces the scene by a built-in one: PUT /api/scene with that scene's JSON. */
-  async putScene(entry) {
-    if (!entry) return { ok: false, error: 'no such scene' };
-    let scene = entry.scene;
-    if (!scene) {
-      const res = await this.request('GET', `/api/scenes/${encodeURIComponent(entry.name)}`);
-      if (!res.ok) return res;
-      scene = res.data?.scene || res.data;
-    }
-    return this.request('PUT', '/api/scene', scene);
+  /** Replaces the scene by a built-in one: its JSON from `GET /api/scenes/{name}`, then PUT. */
+  async putScene(name) {
+    const res = await this.request('GET', `/api/scenes/${encodeURIComponent(name)}`);
+    if (!res.ok) return res;
+    return this.request('PUT', '/api/scene', res.data);
   }
 }

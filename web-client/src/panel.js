@@ -156,7 +156,7 @@ export class Panel {
     );
     this.sceneBox = el('div', { class: 'scene' });
     box.append(this.sceneBox);
-    this.loadScenes(hello);
+    this.loadScenes();
   }
 
   /** Taps' on/rate are not in the frames: read them from /api/state now and then. */
@@ -181,20 +181,15 @@ export class Panel {
     this.status(res.ok ? `${what}: ok` : `${what}: ${res.error}`);
   }
 
-  async loadScenes(hello) {
+  async loadScenes() {
     const list = await this.api.scenes();
     this.sceneBox.replaceChildren();
-    if (!list || !list.length) return; // the server has no scene list: no choice offered
-    const select = el('select', {});
-    const current = hello.scene?.name;
-    for (const s of list) {
-      const o = el('option', { value: s.name }, s.title || s.name);
-      if (s.name === current) o.selected = true;
-      select.append(o);
-    }
+    if (!list || !list.length) return; // no list from the server: no choice offered
+    const select = el('select', { 'aria-label': 'scene' });
+    for (const s of list) select.append(el('option', { value: s.name, title: s.about || '' }, s.name));
     const go = el('button', {
       onclick: async () => {
-        const res = await this.api.putScene(list.find((s) => s.name === select.value));
+        const res = await this.api.putScene(select.value);
         this.status(res.ok ? `scene: ${select.value}` : `scene: ${res.error}`);
       },
     }, 'Load');

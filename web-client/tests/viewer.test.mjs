@@ -284,4 +284,45 @@ describe('viewer', () => {
       await resetWorld();
     }
   });
+
+  test("a controller's tap switch and rate slider reach the world", async () => {
+    await resetWorld();
+    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    try {
+      await waitDrawing(page);
+      const tapState = async () => (await api(server.base, 'GET', '/api/state', undefined, null)).sources[0];
+      await page.locator('.tap input[type=range]').fill('25');
+      await poll('/api/state to report the new rate', async () => (await tapState()).rate_ml_per_s === 25);
+      assert.match(await page.locator('.tap').innerText(), /25 mL\/s/);
+      const wasOn = (await tapState()).on;
+      await page.locator('.tap input[type=checkbox]').click();
+      await poll('/api/state to report the tap switched', async () => (await tapState()).on === !wasOn);
+      assert.deepEqual(errors, []);
+    } finally {
+      await page.close();
+      await resetWorld();
+    }
+  });
+
+  test('a controller loads a built-in scene from the panel', async () => {
+    const original = await api(server.base, 'GET', '/api/scene', undefined, null);
+    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    try {
+      const s0 = await waitDrawing(page);
+      await page.getByLabel('scene').selectOption('scoop');
+      await page.getByRole('button', { name: 'Load' }).click();
+      const s1 = await poll('the page to show the scoop scene', async () => {
+        const s = await snapshot(page);
+        return s.hellos > s0.hellos && s.lastFrame ? s : null;
+      });
+      assert.deepEqual(s1.lastFrame.containers.map((c) => c.id), ['basin', 'cup']);
+      const scene = await api(server.base, 'GET', '/api/scene', undefined, null);
+      assert.deepEqual(scene.containers.map((c) => c.id), ['basin', 'cup']);
+      await shot(page, '09-scene-choice');
+      assert.deepEqual(errors, []);
+    } finally {
+      await api(server.base, 'PUT', '/api/scene', original).catch(() => {});
+      await page.close();
+    }
+  });
 });
