@@ -20,11 +20,20 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 fn marker(scene: &str, x: f64, y: f64, colour: &str) -> String {
     match scene {
-        s if s.starts_with("1") => format!(r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/>"#),
+        s if s.starts_with("1") => {
+            format!(r#"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="{colour}"/>"#)
+        }
         s if s.starts_with("2") => format!(
             r#"<rect x="{:.1}" y="{:.1}" width="11" height="11" fill="{colour}"/>"#,
             x - 5.5,
             y - 5.5
+        ),
+        s if s.starts_with("4") => format!(
+            r#"<polygon points="{x:.1},{:.1} {:.1},{y:.1} {x:.1},{:.1} {:.1},{y:.1}" fill="{colour}"/>"#,
+            y - 7.0,
+            x + 7.0,
+            y + 7.0,
+            x - 7.0
         ),
         _ => format!(
             r#"<polygon points="{x:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="{colour}"/>"#,
@@ -43,7 +52,8 @@ pub fn error_vs_cost_svg(runs: &[Run]) -> String {
     let (x_lo, x_hi) = decades(runs.iter().map(|r| r.cost));
     let (y_lo, y_hi) = decades(runs.iter().map(error));
     let px = |c: f64| MARGIN + (c.log10() - x_lo) / (x_hi - x_lo) * (WIDTH - 2.0 * MARGIN);
-    let py = |e: f64| HEIGHT - MARGIN - (e.log10() - y_lo) / (y_hi - y_lo) * (HEIGHT - 2.0 * MARGIN);
+    let py =
+        |e: f64| HEIGHT - MARGIN - (e.log10() - y_lo) / (y_hi - y_lo) * (HEIGHT - 2.0 * MARGIN);
     let mut svg = String::new();
     let _ = writeln!(
         svg,
@@ -83,10 +93,14 @@ pub fn error_vs_cost_svg(runs: &[Run]) -> String {
     );
     let _ = writeln!(
         svg,
-        r#"<text x="{MARGIN}" y="30" font-size="14">Pourlab (blue) and salva DFSPH (red): ● tilt, ■ still, ▲ tap. Numbers are the table's rows.</text>"#
+        r#"<text x="{MARGIN}" y="30" font-size="14">Pourlab (blue) and salva DFSPH (red): ● tilt, ■ still, ▲ tap, ◆ bottle. Numbers are the table's rows.</text>"#
     );
     for (i, run) in runs.iter().enumerate() {
-        let colour = if run.system == "Pourlab" { "#1f5fbf" } else { "#c0392b" };
+        let colour = if run.system == "Pourlab" {
+            "#1f5fbf"
+        } else {
+            "#c0392b"
+        };
         let (x, y) = (px(run.cost), py(error(run)));
         let _ = writeln!(svg, "{}", marker(run.scene, x, y, colour));
         let _ = writeln!(

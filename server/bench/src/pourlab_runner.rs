@@ -42,30 +42,67 @@ fn method_name(method: LevelMethod) -> String {
     }
 }
 
+fn cup_shape() -> Shape {
+    Shape::Cylinder {
+        radius: CUP_RADIUS_M,
+        height: CUP_HEIGHT_M,
+        segments: CUP_SEGMENTS,
+    }
+}
+
+fn bottle_shape() -> Shape {
+    Shape::Bottle {
+        body_radius: BOTTLE_BODY_RADIUS_M,
+        body_height: BOTTLE_BODY_HEIGHT_M,
+        shoulder_height: BOTTLE_SHOULDER_HEIGHT_M,
+        neck_radius: BOTTLE_NECK_RADIUS_M,
+        neck_height: BOTTLE_NECK_HEIGHT_M,
+        segments: CUP_SEGMENTS,
+    }
+}
+
 fn cup(position: DVec3, volume_ml: f64) -> ContainerSpec {
+    vessel(cup_shape(), position, volume_ml)
+}
+
+fn vessel(shape: Shape, position: DVec3, volume_ml: f64) -> ContainerSpec {
     ContainerSpec {
-        id: "cup".into(),
+        id: "vessel".into(),
         movable: true,
-        shape: Shape::Cylinder {
-            radius: CUP_RADIUS_M,
-            height: CUP_HEIGHT_M,
-            segments: CUP_SEGMENTS,
-        },
+        shape,
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml,
         gas_tight_walls: false,
     }
 }
 
-/// The cup's capacity (mL) as liquid builds it: the prism's, a little under the cylinder's.
-pub fn capacity_ml() -> f64 {
-    liquid::geometry::shapes::cylinder(CUP_RADIUS_M, CUP_HEIGHT_M, CUP_SEGMENTS)
-        .expect("the bench cup is a valid cylinder")
-        .volume()
-        * liquid::ML_PER_M3
+/// The capacity (mL) of `shape` as liquid builds it: a polygon's, a little under the round
+/// shape's. Built with the coarsest table, which is quick and does not change the capacity.
+fn capacity_of(shape: Shape) -> f64 {
+    let spec = vessel(shape, DVec3::new(0.0, 0.5, 0.0), 0.0);
+    let setting = PourlabSetting {
+        level_error_budget_mm: 1e3,
+        outflow: OutflowLaw::Instant,
+    };
+    World::new(&scene(setting, vec![spec], vec![]))
+        .expect("the vessel is valid")
+        .containers()[0]
+        .capacity_ml()
 }
 
-fn scene(setting: PourlabSetting, containers: Vec<ContainerSpec>, sources: Vec<SourceSpec>) -> Scene {
+pub fn capacity_ml() -> f64 {
+    capacity_of(cup_shape())
+}
+
+pub fn bottle_capacity_ml() -> f64 {
+    capacity_of(bottle_shape())
+}
+
+fn scene(
+    setting: PourlabSetting,
+    containers: Vec<ContainerSpec>,
+    sources: Vec<SourceSpec>,
+) -> Scene {
     Scene {
         gravity: DVec3::new(0.0, -GRAVITY_M_PER_S2, 0.0),
         outflow: setting.outflow,
@@ -103,22 +140,41 @@ fn run(mut world: World, duration: f64, mut drive: impl FnMut(&mut World, f64)) 
     }
 }
 
-/// Scene 1: the brim-full cup tilted about its base centre.
-pub fn tilt(setting: PourlabSetting) -> PourlabResult {
+/// Scenes 1 and 4: the full `shape` tilted about its base centre to `final_deg`, then held.
+fn tilt_vessel(setting: PourlabSetting, shape: Shape, final_deg: f64) -> PourlabResult {
     let position = DVec3::new(0.0, 0.5, 0.0);
-    let world = World::new(&scene(setting, vec![cup(position, capacity_ml())], vec![]))
+    let full = capacity_of(shape.clone());
+    let world = World::new(&scene(setting, vec![vessel(shape, position, full)], vec![]))
         .expect("tilt scene is valid");
-    run(world, TILT_DURATION_S + TILT_HOLD_S, |world, t| {
-        let pose = Pose::from_tilt_deg(position, tilt_deg(t), 0.0, 0.0);
-        world.set_pose(0, pose).expect("the cup is movable");
-    })
+    run(
+        world,
+        final_deg / TILT_RATE_DEG_PER_S + TILT_HOLD_S,
+        |world, t| {
+            let pose = Pose::from_tilt_deg(position, tilt_deg(t, final_deg), 0.0, 0.0);
+            world.set_pose(0, pose).expect("the vessel is movable");
+        },
+    )
+}
+
+/// Scene 1: the brim-full cup tilted to 90°.
+pub fn tilt(setting: PourlabSetting) -> PourlabResult {
+    tilt_vessel(setting, cup_shape(), TILT_FINAL_DEG)
+}
+
+/// Scene 4: the full bottle tilted to 120°.
+pub fn bottle(setting: PourlabSetting) -> PourlabResult {
+    tilt_vessel(setting, bottle_shape(), BOTTLE_FINAL_DEG)
 }
 
 /// Scene 2: the cup upright and still.
 pub fn still(setting: PourlabSetting) -> PourlabResult {
     let volume = capacity_ml() * STILL_FILL_HEIGHT_M / CUP_HEIGHT_M;
-    let world = World::new(&scene(setting, vec![cup(DVec3::new(0.0, 0.5, 0.0), volume)], vec![]))
-        .expect("still scene is valid");
+    let world = World::new(&scene(
+        setting,
+        vec![cup(DVec3::new(0.0, 0.5, 0.0), volume)],
+        vec![],
+    ))
+    .expect("still scene is valid");
     run(world, STILL_DURATION_S, |_, _| {})
 }
 
@@ -132,23 +188,14 @@ pub fn tap(setting: PourlabSetting) -> PourlabResult {
         rate_ml_per_s: TAP_RATE_ML_PER_S,
         on: true,
     };
-    let world = World::new(&scene(setting, vec![cup(base, 0.0)], vec![tap]))
-        .expect("tap scene is valid");
+    let world =
+        World::new(&scene(setting, vec![cup(base, 0.0)], vec![tap])).expect("tap scene is valid");
     run(world, TAP_ON_S + TAP_AFTER_S, |world, t| {
         // The step ending at `t` still emits when it starts before the tap's end.
         if t > TAP_ON_S + 0.5 * world.dt() {
-            world.set_source(0, false, TAP_RATE_ML_PER_S).expect("tap exists");
+            world
+                .set_source(0, false, TAP_RATE_ML_PER_S)
+                .expect("tap exists");
         }
     })
-}
-#[cfg(test)]
-mod probe {
-    #[test]
-    fn probe_tables() {
-        let cavity = liquid::geometry::shapes::cylinder(0.04, 0.1, 64).unwrap();
-        for (s, l) in [(9, 33), (17, 65), (33, 65), (65, 65)] {
-            let m = liquid::geometry::LevelModel::table(&cavity, s, l);
-            eprintln!("PROBE {s} {l} {:.4} mm", m.measured_error_m() * 1e3);
-        }
-    }
 }

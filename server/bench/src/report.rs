@@ -62,7 +62,7 @@ impl Trace {
             .filter(|&(_, &v)| (v - last).abs() > band_ml)
             .map(|(&t, _)| t)
             .fold(f64::NEG_INFINITY, f64::max);
-        if last_out > end - 0.1 {
+        if last_out >= end - 0.1 - 1e-9 {
             return None;
         }
         Some((last_out - driven_until).max(0.0))

@@ -1,22 +1,21 @@
 //! Drives salva3d (DFSPH) through the same scenes.
 //!
 //! Choices, and why:
-//! - The cup is a static boundary: one layer of boundary particles one fluid spacing (2 r)
-//!   apart, as salva's own surface sampling makes them (its volumes follow Akinci et al.), on
-//!   the cup's wall and base moved out by one particle radius. Fluid centres then stop about a radius inside the
-//!   nominal wall, and a fluid particle's cell, not its centre, meets the wall: the nominal
-//!   cavity is what the liquid fills.
-//! - Tilting (scene 1) turns gravity in the cup's frame instead of moving the boundary. At
-//!   30°/s the forces this leaves out are under 0.3 % of g (centrifugal ω² r) and Coriolis on
-//!   slow flow; salva's moving boundaries need rapier coupling, and a static one is the
-//!   fairest setting it has (no wall velocity errors).
-//! - Volume in the cup = fluid particles whose centre lies inside the boundary layer and below
-//!   the rim, times salva's rest volume per particle, `0.8 (2 r)³` (its mass over the rest
-//!   density). A lattice of spacing `2 r` is at 80 % of rest density (salva says: "so that
-//!   there is no pressure when the cuboids are aligned"), and such a fluid sinks by a fifth
-//!   before it pushes back; so liquid is placed and emitted at its rest spacing,
-//!   `∛0.8 · 2 r`, and a brim-full cup starts brim-full.
-//! - Particles that left the cup by more than 20 cm are deleted so that the spilled liquid
+//! - Each vessel is a static boundary: one layer of boundary particles about one fluid spacing
+//!   apart (salva computes their volumes, after Akinci et al.), on the vessel's wall and base
+//!   moved out by one particle radius and its top cut one radius lower. Fluid centres rest about
+//!   a spacing from the boundary, so a fluid particle's cell, not its centre, meets the nominal
+//!   wall: the nominal cavity is what the liquid fills.
+//! - Tilting (scenes 1 and 4) turns gravity in the vessel's frame instead of moving the
+//!   boundary. At 15°/s the forces this leaves out (centrifugal ω² r, Coriolis on slow flow)
+//!   are under 0.1 % of g; salva's moving boundaries need rapier coupling, and a static one is
+//!   the fairest setting it has (no wall velocity errors).
+//! - Volume in the vessel = fluid particles whose centre lies inside the boundary layer and
+//!   below the rim, times salva's volume per particle, `0.8 (2 r)³` (its mass over the rest
+//!   density). A lattice of `2 r` is at 80 % of rest density, and such a fluid sinks by a fifth
+//!   (measured: the level fell 18 % in scene 2); so liquid is placed and emitted at the rest
+//!   spacing `∛0.8 · 2 r`, in rings one spacing inside the boundary, so that it starts at rest.
+//! - Particles that left the vessel by more than 20 cm are deleted so that the spilled liquid
 //!   costs nothing; they are counted as lost either way.
 
 use crate::report::Trace;
@@ -38,9 +37,10 @@ pub struct SalvaSetting {
 }
 
 impl SalvaSetting {
-    /// The fluid's rest spacing: salva's fluid is at rest density on a lattice of `2 r`.
+    /// The fluid's rest spacing: salva gives each particle the volume `0.8 (2 r)³`, so a
+    /// lattice of `∛0.8 · 2 r` is at rest density.
     pub fn spacing(&self) -> f64 {
-        2.0 * self.particle_radius_m
+        0.8f64.cbrt() * 2.0 * self.particle_radius_m
     }
     pub fn particle_ml(&self) -> f64 {
         self.spacing().powi(3) * 1e6
@@ -77,61 +77,154 @@ fn v(x: f64, y: f64, z: f64) -> Vector3<f32> {
     Vector3::new(x as f32, y as f32, z as f32)
 }
 
-/// The cup's wall and base as boundary particles, `spacing` apart, at radius `radius` and
-/// base height `base_y`, the wall up to `top_y`.
-fn cup_boundary(radius: f64, base_y: f64, top_y: f64, spacing: f64) -> Vec<Vector3<f32>> {
-    let mut points = Vec::new();
-    let around = |r: f64| ((TAU * r / spacing).round() as usize).max(1);
-    let rings = ((top_y - base_y) / spacing).round() as usize;
-    let n = around(radius);
-    for j in 0..=rings {
-        let y = base_y + (top_y - base_y) * j as f64 / rings as f64;
-        // Stagger alternate rings by half a spacing so that no straight gap runs up the wall.
-        let offset = if j % 2 == 0 { 0.0 } else { 0.5 };
-        for i in 0..n {
-            let a = TAU * (i as f64 + offset) / n as f64;
-            points.push(v(radius * a.cos(), y, radius * a.sin()));
-        }
-    }
-    let base_rings = (radius / spacing).round() as usize;
-    for k in 0..base_rings {
-        let r = radius * k as f64 / base_rings as f64;
-        let m = around(r);
-        for i in 0..m {
-            let a = TAU * i as f64 / m as f64;
-            points.push(v(r * a.cos(), base_y, r * a.sin()));
-        }
-    }
-    points
+/// A vessel as salva sees it: a solid of revolution, its nominal cavity given by `profile`
+/// ((radius, height) points bottom to top, flat base, open top), and its boundary surface: the
+/// profile and base moved out by one particle radius, the top cut one radius lower.
+#[derive(Clone, Debug)]
+struct Vessel {
+    profile: Vec<(f64, f64)>,
+    /// The boundary's profile, from the base's rim to the top.
+    wall: Vec<(f64, f64)>,
+    base_y: f64,
 }
 
-/// Fluid particles on a lattice of `spacing` filling the cup to `height`: in each layer the
-/// cells nearest the axis, as many as make up the disc's area, so that `count × spacing³`
-/// is π r² height to within one cell per layer.
-fn cup_fill(spacing: f64, height: f64) -> Vec<Vector3<f32>> {
-    let n = (CUP_RADIUS_M / spacing).ceil() as i64 + 1;
-    let mut cells: Vec<(f64, f64)> = (-n..n)
-        .flat_map(|i| (-n..n).map(move |j| ((i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing)))
-        .collect();
-    cells.sort_by(|a, b| (a.0.hypot(a.1)).total_cmp(&b.0.hypot(b.1)));
-    let per_layer = (std::f64::consts::PI * CUP_RADIUS_M * CUP_RADIUS_M / (spacing * spacing)).round() as usize;
-    cells.truncate(per_layer);
-    let layers = (height / spacing).round() as i64;
-    (0..layers)
-        .flat_map(|k| cells.iter().map(move |&(x, z)| v(x, (k as f64 + 0.5) * spacing, z)))
-        .collect()
+fn cross(a: (f64, f64), b: (f64, f64)) -> f64 {
+    a.0 * b.1 - a.1 * b.0
+}
+
+impl Vessel {
+    fn new(profile: Vec<(f64, f64)>, r: f64) -> Vessel {
+        // Each piece as a line (point, unit direction) moved out along its normal (u.y, -u.x);
+        // the base is the line y = -r. The wall's corners are where neighbouring lines meet.
+        let mut lines = vec![((0.0, -r), (1.0, 0.0))];
+        for w in profile.windows(2) {
+            let (d0, d1) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
+            let len = d0.hypot(d1);
+            let u = (d0 / len, d1 / len);
+            lines.push(((w[0].0 + r * u.1, w[0].1 - r * u.0), u));
+        }
+        let mut wall: Vec<(f64, f64)> = lines
+            .windows(2)
+            .map(|l| {
+                let ((p1, u1), (p2, u2)) = (l[0], l[1]);
+                let t = cross((p2.0 - p1.0, p2.1 - p1.1), u2) / cross(u1, u2);
+                (p1.0 + t * u1.0, p1.1 + t * u1.1)
+            })
+            .collect();
+        let (p, u) = *lines.last().expect("a profile has a piece");
+        let top = profile.last().expect("a profile has points").1 - r;
+        let t = (top - p.1) / u.1;
+        wall.push((p.0 + t * u.0, top));
+        Vessel {
+            profile,
+            wall,
+            base_y: -r,
+        }
+    }
+
+    fn top(&self) -> f64 {
+        self.profile.last().map_or(0.0, |p| p.1)
+    }
+
+    fn widest(&self) -> f64 {
+        self.wall.iter().map(|p| p.0).fold(0.0, f64::max)
+    }
+
+    /// Radius of the polyline `points` at height `y` (clamped to its ends).
+    fn radius_at(points: &[(f64, f64)], y: f64) -> f64 {
+        if y <= points[0].1 {
+            return points[0].0;
+        }
+        for w in points.windows(2) {
+            if y <= w[1].1 {
+                let f = (y - w[0].1) / (w[1].1 - w[0].1);
+                return w[0].0 + f * (w[1].0 - w[0].0);
+            }
+        }
+        points[points.len() - 1].0
+    }
+
+    /// Whether a particle centre is in the vessel: inside its boundary layer, below the rim.
+    fn contains(&self, p: &Vector3<f32>) -> bool {
+        let (x, y, z) = (p.x as f64, p.y as f64, p.z as f64);
+        (self.base_y..=self.top()).contains(&y) && x.hypot(z) <= Vessel::radius_at(&self.wall, y)
+    }
+
+    /// The boundary particles, about `spacing` apart: rings on the base and up the wall.
+    fn boundary(&self, spacing: f64) -> Vec<Vector3<f32>> {
+        let mut points = Vec::new();
+        let mut ring = |radius: f64, y: f64, stagger: bool| {
+            let n = ((TAU * radius / spacing).round() as usize).max(1);
+            let offset = if stagger { 0.5 } else { 0.0 };
+            for i in 0..n {
+                let a = TAU * (i as f64 + offset) / n as f64;
+                points.push(v(radius * a.cos(), y, radius * a.sin()));
+            }
+        };
+        let rim = self.wall[0].0;
+        let base_rings = (rim / spacing).round() as usize;
+        for k in 0..base_rings {
+            ring(rim * k as f64 / base_rings as f64, self.base_y, false);
+        }
+        let mut count = 0;
+        for (i, w) in self.wall.windows(2).enumerate() {
+            let ((r0, y0), (r1, y1)) = (w[0], w[1]);
+            let n = (((r1 - r0).hypot(y1 - y0) / spacing).round() as usize).max(1);
+            let last = i + 2 == self.wall.len();
+            // Stagger alternate rings by half a spacing so that no straight gap runs up the wall.
+            for j in 0..n + usize::from(last) {
+                let f = j as f64 / n as f64;
+                ring(r0 + f * (r1 - r0), y0 + f * (y1 - y0), count % 2 == 1);
+                count += 1;
+            }
+        }
+        points
+    }
+
+    /// Fluid filling the vessel to `height` at rest density, `spacing` apart on average: layers
+    /// of concentric rings, the outer ring and the bottom layer one spacing inside the
+    /// boundary (where salva's particles rest against it), so that the fluid starts at rest.
+    /// The layer spacing is stretched (by under half a spacing over the height) to end at
+    /// `height`, and the rings' spacing shrunk to keep the density.
+    fn fill(&self, spacing: f64, height: f64) -> Vec<Vector3<f32>> {
+        let r = -self.base_y;
+        let layers = (height / spacing).round().max(1.0);
+        let dy = height / layers;
+        let dh = (spacing.powi(3) / dy).sqrt();
+        let mut points = Vec::new();
+        for k in 0..layers as usize {
+            let y = (k as f64 + 0.5) * dy;
+            let mut radius = Vessel::radius_at(&self.profile, y) + r - spacing;
+            while radius > 0.25 * dh {
+                let n = ((TAU * radius / dh).round() as usize).max(1);
+                for i in 0..n {
+                    // Turn each ring a little so that rings do not line up spoke by spoke.
+                    let a = TAU * (i as f64 + 0.37 * k as f64 + 0.5 * radius / dh) / n as f64;
+                    points.push(v(radius * a.cos(), y, radius * a.sin()));
+                }
+                radius -= dh;
+            }
+            if radius > -0.25 * dh {
+                points.push(v(0.0, y, 0.0));
+            }
+        }
+        points
+    }
 }
 
 struct Sim {
     world: LiquidWorld,
     fluid: FluidHandle,
     setting: SalvaSetting,
+    vessel: Vessel,
     boundary_particles: usize,
 }
 
 impl Sim {
-    fn new(setting: SalvaSetting, fluid_positions: Vec<Vector3<f32>>) -> Sim {
+    /// A vessel of nominal `profile`, filled to `fill_height` (0: empty).
+    fn new(setting: SalvaSetting, profile: Vec<(f64, f64)>, fill_height: f64) -> Sim {
         let r = setting.particle_radius_m;
+        let vessel = Vessel::new(profile, r);
         let solver: DFSPHSolver = DFSPHSolver::with_parameters(DfsphParameters {
             max_density_error: setting.density_tolerance as f32,
             // Enough iterations that the tolerance, not the cap, ends the solve.
@@ -139,55 +232,74 @@ impl Sim {
             ..DfsphParameters::default()
         });
         let mut world: LiquidWorld = LiquidWorld::new(solver, r as f32, SMOOTHING_FACTOR, 1.0);
-        let mut fluid = Fluid::new(fluid_positions, r as f32, 1000.0, InteractionGroups::default());
+        let positions = if fill_height > 0.0 {
+            vessel.fill(setting.spacing(), fill_height)
+        } else {
+            Vec::new()
+        };
+        let mut fluid = Fluid::new(positions, r as f32, 1000.0, InteractionGroups::default());
         fluid
             .nonpressure_forces
             .push(Box::new(XSPHViscosity::new(XSPH_FLUID, 0.0)));
         let fluid = world.add_fluid(fluid);
-        let wall = cup_boundary(CUP_RADIUS_M + r, -r, CUP_HEIGHT_M, 2.0 * r);
+        let wall = vessel.boundary(setting.spacing());
         let boundary_particles = wall.len();
         let _ = world.add_boundary(Boundary::new(wall, InteractionGroups::default()));
-        Sim { world, fluid, setting, boundary_particles }
+        Sim {
+            world,
+            fluid,
+            setting,
+            vessel,
+            boundary_particles,
+        }
     }
 
     fn fluid(&self) -> &Fluid {
-        self.world.fluids().get(self.fluid).expect("the fluid exists")
+        self.world
+            .fluids()
+            .get(self.fluid)
+            .expect("the fluid exists")
     }
 
     fn fluid_mut(&mut self) -> &mut Fluid {
-        self.world.fluids_mut().get_mut(self.fluid).expect("the fluid exists")
+        self.world
+            .fluids_mut()
+            .get_mut(self.fluid)
+            .expect("the fluid exists")
     }
 
-    fn in_cup(&self, p: &Vector3<f32>) -> bool {
-        let r = self.setting.particle_radius_m;
-        let (x, y, z) = (p.x as f64, p.y as f64, p.z as f64);
-        let wall = CUP_RADIUS_M + r;
-        x * x + z * z <= wall * wall && (-r..=CUP_HEIGHT_M).contains(&y)
-    }
-
+    /// Particles in the vessel times salva's own volume per particle (its mass over the rest
+    /// density).
     fn volume_ml(&self) -> f64 {
-        let count = self.fluid().positions.iter().filter(|p| self.in_cup(p)).count();
-        count as f64 * self.setting.particle_ml()
-    }
-
-    /// The liquid's volume read from its height: 2 × the particles' mean height is the height
-    /// of a flat-topped column on the nominal base (y = 0).
-    fn level_volume_ml(&self) -> f64 {
-        let inside: Vec<f64> = self
+        let count = self
             .fluid()
             .positions
             .iter()
-            .filter(|p| self.in_cup(p))
+            .filter(|p| self.vessel.contains(p))
+            .count();
+        count as f64 * self.setting.particle_ml()
+    }
+
+    /// The liquid's volume read from its height, for an upright cylinder: 2 × the particles'
+    /// mean height is the height of a flat-topped column, times the base's area.
+    fn level_volume_ml(&self) -> f64 {
+        let heights: Vec<f64> = self
+            .fluid()
+            .positions
+            .iter()
+            .filter(|p| self.vessel.contains(p))
             .map(|p| p.y as f64)
             .collect();
-        if inside.is_empty() {
+        if heights.is_empty() {
             return 0.0;
         }
-        let mean = inside.iter().sum::<f64>() / inside.len() as f64;
-        std::f64::consts::PI * CUP_RADIUS_M * CUP_RADIUS_M * 2.0 * mean * 1e6
+        let mean = heights.iter().sum::<f64>() / heights.len() as f64;
+        let radius = self.vessel.profile[0].0;
+        std::f64::consts::PI * radius * radius * 2.0 * mean * 1e6
     }
 
     fn forget_spilled(&mut self) {
+        let (reach, top) = (self.vessel.widest() + FORGET_BEYOND_M, self.vessel.top());
         let far: Vec<usize> = self
             .fluid()
             .positions
@@ -195,9 +307,7 @@ impl Sim {
             .enumerate()
             .filter(|(_, p)| {
                 let (x, y, z) = (p.x as f64, p.y as f64, p.z as f64);
-                x * x + z * z > (CUP_RADIUS_M + FORGET_BEYOND_M).powi(2)
-                    || y < -FORGET_BEYOND_M
-                    || y > CUP_HEIGHT_M + TAP_DROP_M + FORGET_BEYOND_M
+                x.hypot(z) > reach || y < -FORGET_BEYOND_M || y > top + TAP_DROP_M + FORGET_BEYOND_M
             })
             .map(|(i, _)| i)
             .collect();
@@ -233,33 +343,61 @@ impl Sim {
         trace.simulated_s = steps as f64 * dt;
         trace
     }
+
+    fn result(self, trace: Trace, particles: usize, level_drift_ml: f64) -> SalvaResult {
+        SalvaResult {
+            trace,
+            particles,
+            boundary_particles: self.boundary_particles,
+            level_drift_ml,
+        }
+    }
 }
 
 fn downward() -> Vector3<f32> {
     v(0.0, -GRAVITY_M_PER_S2, 0.0)
 }
 
-/// Scene 1: the brim-full cup, gravity turned in its frame as the cup would tilt.
-pub fn tilt(setting: SalvaSetting) -> SalvaResult {
-    let mut sim = Sim::new(setting, cup_fill(setting.spacing(), CUP_HEIGHT_M));
+/// Scenes 1 and 4: the full vessel, gravity turned in its frame as the vessel would tilt.
+fn tilt_vessel(setting: SalvaSetting, profile: Vec<(f64, f64)>, final_deg: f64) -> SalvaResult {
+    let height = profile.last().map_or(0.0, |p| p.1);
+    let mut sim = Sim::new(setting, profile, height);
     let particles = sim.fluid().num_particles();
     let gravity = |t: f64| {
-        // Tilting the cup by θ about z puts world up at (sin θ, cos θ, 0) in the cup's frame.
-        let theta = tilt_deg(t).to_radians();
-        v(-GRAVITY_M_PER_S2 * theta.sin(), -GRAVITY_M_PER_S2 * theta.cos(), 0.0)
+        // Tilting the vessel by θ about z puts world up at (sin θ, cos θ, 0) in its frame.
+        let theta = tilt_deg(t, final_deg).to_radians();
+        v(
+            -GRAVITY_M_PER_S2 * theta.sin(),
+            -GRAVITY_M_PER_S2 * theta.cos(),
+            0.0,
+        )
     };
-    let trace = sim.run(TILT_DURATION_S + TILT_HOLD_S, gravity, |_, _| {});
-    SalvaResult { trace, particles, boundary_particles: sim.boundary_particles, level_drift_ml: 0.0 }
+    let trace = sim.run(
+        final_deg / TILT_RATE_DEG_PER_S + TILT_HOLD_S,
+        gravity,
+        |_, _| {},
+    );
+    sim.result(trace, particles, 0.0)
+}
+
+/// Scene 1: the brim-full cup tilted to 90°.
+pub fn tilt(setting: SalvaSetting) -> SalvaResult {
+    tilt_vessel(setting, cup_profile(), TILT_FINAL_DEG)
+}
+
+/// Scene 4: the full bottle tilted to 120°.
+pub fn bottle(setting: SalvaSetting) -> SalvaResult {
+    tilt_vessel(setting, bottle_profile(), BOTTLE_FINAL_DEG)
 }
 
 /// Scene 2: the cup upright and still, filled to `STILL_FILL_HEIGHT_M`.
 pub fn still(setting: SalvaSetting) -> SalvaResult {
-    let mut sim = Sim::new(setting, cup_fill(setting.spacing(), STILL_FILL_HEIGHT_M));
+    let mut sim = Sim::new(setting, cup_profile(), STILL_FILL_HEIGHT_M);
     let particles = sim.fluid().num_particles();
     let level_before = sim.level_volume_ml();
     let trace = sim.run(STILL_DURATION_S, |_| downward(), |_, _| {});
     let level_drift_ml = sim.level_volume_ml() - level_before;
-    SalvaResult { trace, particles, boundary_particles: sim.boundary_particles, level_drift_ml }
+    sim.result(trace, particles, level_drift_ml)
 }
 
 /// The nozzle's slots, centre first, on a 3 × 3 grid one spacing apart.
@@ -278,30 +416,74 @@ const NOZZLE: [(f64, f64); 9] = [
 /// Scene 3: a tap over the empty cup. The stream is emitted as layers one spacing apart at
 /// the nozzle speed, each with as many particles (up to 9) as the rate owes.
 pub fn tap(setting: SalvaSetting) -> SalvaResult {
-    let mut sim = Sim::new(setting, Vec::new());
+    let mut sim = Sim::new(setting, cup_profile(), 0.0);
     let d = setting.spacing();
     let nozzle_y = CUP_HEIGHT_M + TAP_DROP_M;
     let layer_every = d / TAP_SPEED_M_PER_S;
     let mut next_layer = 0.0;
     let mut emitted = 0usize;
     let per_particle = setting.particle_ml();
-    let trace = sim.run(TAP_ON_S + TAP_AFTER_S, |_| downward(), |sim, t| {
-        if t >= TAP_ON_S || t < next_layer {
-            return;
+    let trace = sim.run(
+        TAP_ON_S + TAP_AFTER_S,
+        |_| downward(),
+        |sim, t| {
+            if t >= TAP_ON_S || t < next_layer {
+                return;
+            }
+            next_layer += layer_every;
+            let owed =
+                (TAP_RATE_ML_PER_S * (t + sim.setting.dt_s).min(TAP_ON_S) / per_particle) as usize;
+            let count = owed.saturating_sub(emitted).min(NOZZLE.len());
+            let positions: Vec<_> = NOZZLE[..count]
+                .iter()
+                .map(|&(a, b)| v(a * d, nozzle_y, b * d))
+                .collect();
+            let velocities = vec![v(0.0, -TAP_SPEED_M_PER_S, 0.0); count];
+            sim.fluid_mut().add_particles(&positions, Some(&velocities));
+            emitted += count;
+        },
+    );
+    sim.result(trace, emitted, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The boundary sits one radius outside the nominal wall everywhere, the shoulder's
+    /// corners included, and the fill holds the nominal volume to within a few per cent.
+    #[test]
+    fn vessel_walls_are_moved_out_by_a_radius() {
+        let r = 0.003;
+        let bottle = Vessel::new(bottle_profile(), r);
+        assert_eq!(bottle.wall.len(), bottle.profile.len());
+        let (x, y) = bottle.wall[0];
+        assert!((x - (BOTTLE_BODY_RADIUS_M + r)).abs() < 1e-12 && (y + r).abs() < 1e-12);
+        let top = bottle.wall[bottle.wall.len() - 1];
+        assert!((top.0 - (BOTTLE_NECK_RADIUS_M + r)).abs() < 1e-12);
+        assert!((top.1 - (bottle.top() - r)).abs() < 1e-12);
+        // Each corner between two pieces is at distance r from both nominal pieces' lines.
+        for (k, corner) in bottle.wall[1..bottle.wall.len() - 1].iter().enumerate() {
+            for w in bottle.profile[k..k + 3].windows(2) {
+                let (d0, d1) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
+                let dist = cross((corner.0 - w[0].0, corner.1 - w[0].1), (d0, d1)) / d0.hypot(d1);
+                assert!((dist.abs() - r).abs() < 1e-12, "corner {k}: {dist}");
+            }
         }
-        next_layer += layer_every;
-        let owed = (TAP_RATE_ML_PER_S * (t + sim.setting.dt_s).min(TAP_ON_S) / per_particle) as usize;
-        let count = owed.saturating_sub(emitted).min(NOZZLE.len());
-        let positions: Vec<_> =
-            NOZZLE[..count].iter().map(|&(a, b)| v(a * d, nozzle_y, b * d)).collect();
-        let velocities = vec![v(0.0, -TAP_SPEED_M_PER_S, 0.0); count];
-        sim.fluid_mut().add_particles(&positions, Some(&velocities));
-        emitted += count;
-    });
-    SalvaResult {
-        particles: emitted,
-        trace,
-        boundary_particles: sim.boundary_particles,
-        level_drift_ml: 0.0,
+        for setting in [3.5e-3, 2.5e-3] {
+            let setting = SalvaSetting {
+                particle_radius_m: setting,
+                dt_s: 1e-3,
+                density_tolerance: 0.01,
+            };
+            let cup = Vessel::new(cup_profile(), setting.particle_radius_m);
+            let filled =
+                cup.fill(setting.spacing(), CUP_HEIGHT_M).len() as f64 * setting.particle_ml();
+            let nominal = std::f64::consts::PI * CUP_RADIUS_M * CUP_RADIUS_M * CUP_HEIGHT_M * 1e6;
+            assert!(
+                (filled / nominal - 1.0).abs() < 0.03,
+                "{filled} mL against {nominal} mL"
+            );
+        }
     }
 }

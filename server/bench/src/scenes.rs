@@ -1,6 +1,5 @@
 //! The scenes' numbers, shared by both systems so that each is built from the same values.
-//! Lengths in metres, times in seconds, volumes in mL. Scene 4 (a bottle tilted to 120°) waits
-//! for concave containers in `liquid`: [`SKIPPED`] says so in the output.
+//! Lengths in metres, times in seconds, volumes in mL.
 
 /// The cup of scenes 1-3: a cylinder, radius 4 cm, height 10 cm (502.65 mL brim-full).
 pub const CUP_RADIUS_M: f64 = 0.04;
@@ -12,15 +11,45 @@ pub const CUP_SEGMENTS: u32 = 64;
 
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
-/// Scene 1: the brim-full cup tilted from upright to `TILT_FINAL_DEG` at a constant rate, then
-/// held there so that the volume can settle.
-pub const TILT_DURATION_S: f64 = 3.0;
+/// Scenes 1 and 4: the full vessel tilted from upright at `TILT_RATE_DEG_PER_S` to its final
+/// angle, then held there for `TILT_HOLD_S` so that the volume can settle. 15°/s is slow
+/// enough that the liquid nearly keeps up with the closed form, fast enough that salva's runs
+/// stay within minutes.
+pub const TILT_RATE_DEG_PER_S: f64 = 15.0;
 pub const TILT_FINAL_DEG: f64 = 90.0;
+pub const TILT_DURATION_S: f64 = TILT_FINAL_DEG / TILT_RATE_DEG_PER_S;
 pub const TILT_HOLD_S: f64 = 1.0;
 
-/// The tilt angle (degrees) at time `t` of scene 1.
-pub fn tilt_deg(t: f64) -> f64 {
-    TILT_FINAL_DEG * (t / TILT_DURATION_S).clamp(0.0, 1.0)
+/// The tilt angle (degrees) at time `t` of a tilt that stops at `final_deg`.
+pub fn tilt_deg(t: f64, final_deg: f64) -> f64 {
+    (TILT_RATE_DEG_PER_S * t).clamp(0.0, final_deg)
+}
+
+/// The cup's nominal cavity as a profile of (radius, height) points, bottom to top.
+pub fn cup_profile() -> Vec<(f64, f64)> {
+    vec![(CUP_RADIUS_M, 0.0), (CUP_RADIUS_M, CUP_HEIGHT_M)]
+}
+
+/// Scene 4: a bottle (cylindrical body, conical shoulder, cylindrical neck), full, tilted to
+/// 120°, mouth 30° below the horizontal: what stays is the pool that the shoulder dams in the
+/// body, below the neck's lowest point.
+pub const BOTTLE_BODY_RADIUS_M: f64 = 0.04;
+pub const BOTTLE_BODY_HEIGHT_M: f64 = 0.10;
+pub const BOTTLE_SHOULDER_HEIGHT_M: f64 = 0.015;
+pub const BOTTLE_NECK_RADIUS_M: f64 = 0.012;
+pub const BOTTLE_NECK_HEIGHT_M: f64 = 0.04;
+pub const BOTTLE_FINAL_DEG: f64 = 120.0;
+pub const BOTTLE_TILT_DURATION_S: f64 = BOTTLE_FINAL_DEG / TILT_RATE_DEG_PER_S;
+
+/// The bottle's nominal cavity, (radius, height) bottom to top.
+pub fn bottle_profile() -> Vec<(f64, f64)> {
+    let shoulder = BOTTLE_BODY_HEIGHT_M + BOTTLE_SHOULDER_HEIGHT_M;
+    vec![
+        (BOTTLE_BODY_RADIUS_M, 0.0),
+        (BOTTLE_BODY_RADIUS_M, BOTTLE_BODY_HEIGHT_M),
+        (BOTTLE_NECK_RADIUS_M, shoulder),
+        (BOTTLE_NECK_RADIUS_M, shoulder + BOTTLE_NECK_HEIGHT_M),
+    ]
 }
 
 /// Scene 2: the cup upright and still. Filled to 80 % of its height, not to the brim, so that
@@ -41,6 +70,3 @@ pub const TAP_SPEED_M_PER_S: f64 = 1.0;
 
 /// The band (fraction of the scene's reference volume) within which a volume counts as settled.
 pub const SETTLE_BAND: f64 = 0.01;
-
-pub const SKIPPED: &str = "Scene 4 (a bottle with body and neck tilted to 120°) is skipped: \
-    concave containers are not yet in `liquid` (a separate issue).";
