@@ -42,7 +42,7 @@ export class Panel {
     this.interaction = interaction;
     this.rows = [];
     this.ledgerCells = {};
-    this.scenes = null;
+    this.loadedScene = null;
     this.statusText = '';
     this.statusUntil = 0;
     this.buildStatic();
@@ -187,9 +187,12 @@ export class Panel {
     if (!list || !list.length) return; // no list from the server: no choice offered
     const select = el('select', { 'aria-label': 'scene' });
     for (const s of list) select.append(el('option', { value: s.name, title: s.about || '' }, s.name));
+    // The controls are rebuilt on the new scene's hello: keep showing what was loaded.
+    if (list.some((s) => s.name === this.loadedScene)) select.value = this.loadedScene;
     const go = el('button', {
       onclick: async () => {
         const res = await this.api.putScene(select.value);
+        if (res.ok) this.loadedScene = select.value;
         this.status(res.ok ? `scene: ${select.value}` : `scene: ${res.error}`);
       },
     }, 'Load');

@@ -318,6 +318,7 @@ describe('viewer', () => {
       assert.deepEqual(s1.lastFrame.containers.map((c) => c.id), ['basin', 'cup']);
       const scene = await api(server.base, 'GET', '/api/scene', undefined, null);
       assert.deepEqual(scene.containers.map((c) => c.id), ['basin', 'cup']);
+      await poll('the panel to show the loaded scene', async () => (await page.getByLabel('scene').inputValue()) === 'scoop');
       await shot(page, '09-scene-choice');
       assert.deepEqual(errors, []);
     } finally {

@@ -33,8 +33,20 @@ fn tap(position: DVec3, rate_ml_per_s: f64) -> SourceSpec {
     }
 }
 
-/// Steps per second over at least `duration` after `warm_up` steps, moving container
-/// `moving` (if any) along a slow tilt so that pouring and capture both happen.
+/// One step, moving container `moving` (if any) along a slow tilt so that pouring and
+/// capture both happen.
+fn drive(world: &mut World, moving: Option<usize>, step: u64) {
+    if let Some(index) = moving {
+        let theta = 60.0 * ((step as f64) * 1e-3).sin().abs();
+        let position = world.containers()[index].pose().position;
+        world
+            .set_pose(index, Pose::from_tilt_deg(position, theta, 0.0, 0.0))
+            .expect("movable");
+    }
+    world.step();
+}
+
+/// Steps per second over at least `duration` after `warm_up` steps (see `drive`).
 fn steps_per_second(
     scene: &Scene,
     warm_up: usize,
@@ -42,24 +54,14 @@ fn steps_per_second(
     moving: Option<usize>,
 ) -> (f64, usize) {
     let mut world = World::new(scene).expect("bench scene is valid");
-    let drive = |world: &mut World, step: u64| {
-        if let Some(index) = moving {
-            let theta = 60.0 * ((step as f64) * 1e-3).sin().abs();
-            let position = world.containers()[index].pose().position;
-            world
-                .set_pose(index, Pose::from_tilt_deg(position, theta, 0.0, 0.0))
-                .expect("movable");
-        }
-        world.step();
-    };
     for step in 0..warm_up as u64 {
-        drive(&mut world, step);
+        drive(&mut world, moving, step);
     }
     let start = Instant::now();
     let mut steps = 0u64;
     while start.elapsed() < duration {
         for _ in 0..100 {
-            drive(&mut world, warm_up as u64 + steps);
+            drive(&mut world, moving, warm_up as u64 + steps);
             steps += 1;
         }
     }
@@ -68,6 +70,31 @@ fn steps_per_second(
         steps as f64 / start.elapsed().as_secs_f64(),
         world.particles().len(),
     )
+}
+
+/// The work the shortcuts leave, per step over `steps` after `warm_up`, beside the work
+/// without them: (particle-container pairs without a broad phase, pairs tested; containers,
+/// pose derivations, level solves).
+fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usize>) -> [f64; 5] {
+    let mut world = World::new(scene).expect("bench scene is valid");
+    for step in 0..warm_up as u64 {
+        drive(&mut world, moving, step);
+    }
+    let before = world.report();
+    let mut pairs = 0.0;
+    for step in 0..steps as u64 {
+        pairs += (world.particles().len() * world.containers().len()) as f64;
+        drive(&mut world, moving, warm_up as u64 + step);
+    }
+    let after = world.report();
+    let per = |a: u64, b: u64| (a - b) as f64 / steps as f64;
+    [
+        pairs / steps as f64,
+        per(after.narrow_phase_tests, before.narrow_phase_tests),
+        world.containers().len() as f64,
+        per(after.pose_derivations, before.pose_derivations),
+        per(after.level_solves, before.level_solves),
+    ]
 }
 
 fn thesis_scene() -> Scene {
@@ -143,6 +170,40 @@ fn main() {
         println!(
             "| {count} | {rate:.0} | {micros:.2} | {:.3} |",
             micros / count as f64
+        );
+    }
+
+    println!("\n## What the shortcuts save (work per step, counted by the world)\n");
+    println!(
+        "| scene | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let grid = |count: usize| Scene {
+        containers: (0..count)
+            .map(|i| {
+                let (row, col) = ((i / 10) as f64, (i % 10) as f64);
+                let mut cup = small_cup(
+                    &format!("cup{i}"),
+                    DVec3::new(col * 0.2, 0.5, row * 0.2),
+                    true,
+                );
+                cup.volume_ml = 100.0;
+                cup
+            })
+            .collect(),
+        sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
+        ..Scene::default()
+    };
+    for (name, scene, moving) in [
+        ("thesis, movable cup tilting", thesis_scene(), Some(1)),
+        ("thesis, both cups at rest", thesis_scene(), None),
+        ("100 cups, the first tilting", grid(100), Some(0)),
+    ] {
+        let [pairs, tested, containers, poses, levels] =
+            work_per_step(&scene, 2_000, 2_000, moving);
+        println!(
+            "| {name} | {pairs:.0} | {tested:.1} ({:.1}× fewer) | {containers:.0} | {poses:.2} | {levels:.2} |",
+            pairs / tested.max(1e-9)
         );
     }
 }

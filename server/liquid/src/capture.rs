@@ -59,11 +59,13 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
     let origin = world.particles.origin[i];
     let in_grace = end - world.particles.t0[i] < RECAPTURE_GRACE_S;
     let containers = &world.containers;
+    let tests = &mut world.report.narrow_phase_tests;
     let mut best: Option<(f64, Hit)> = None;
     world.grid.for_each_near(a.min(b), a.max(b), |c| {
         if in_grace && origin == c as u32 {
             return;
         }
+        *tests += 1;
         let container = &containers[c];
         let a_local = container.pose_before.to_local(a);
         let b_local = container.pose.to_local(b);

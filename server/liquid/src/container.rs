@@ -547,10 +547,11 @@ impl Container {
     /// Sets the surface height: `known` (a region of the host and the surface height that
     /// dipping solved over its level group) when an interaction solved it, else from the
     /// volumes; for a concave container, after flow and unification between its regions.
-    pub(crate) fn derive_level(&mut self, known: Option<(usize, f64)>) {
+    /// Returns whether it had to solve (false: at rest with unchanged liquid).
+    pub(crate) fn derive_level(&mut self, known: Option<(usize, f64)>) -> bool {
         if self.is_concave() {
             if known.is_none() && self.settled_at == Some(self.volume_ml) {
-                return;
+                return false;
             }
             self.settle_regions();
             if let Some((r, y)) = known {
@@ -558,10 +559,10 @@ impl Container {
             }
             let surface = self.surface_region();
             self.derived.surface_y = surface.and_then(|r| self.states[r].surface_y);
-            return;
+            return true;
         }
         if known.is_none() && !self.moved && self.level_of_volume == Some(self.volume_ml) {
-            return;
+            return false;
         }
         self.level_of_volume = if known.is_none() {
             Some(self.volume_ml)
@@ -584,6 +585,7 @@ impl Container {
             surface_group: self.derived.surface_y.map(|_| 0),
             outflow_point,
         };
+        true
     }
 
     /// The concave container's flows, levels and surfaces (section 4), before the outflow.

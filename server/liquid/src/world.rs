@@ -48,6 +48,14 @@ pub struct StepReport {
     pub emissions_deferred: u64,
     /// Particles deflected off an outer wall.
     pub deflections: u64,
+    /// Particle paths tested in detail against a container: what the broad phase leaves of
+    /// particles × containers.
+    pub narrow_phase_tests: u64,
+    /// F, V_m and heights recomputed for a container whose pose changed (a container at rest
+    /// keeps them).
+    pub pose_derivations: u64,
+    /// Levels solved from volumes (a container at rest with unchanged liquid keeps its level).
+    pub level_solves: u64,
 }
 
 /// The particle counts behind the ledger: integers, so that they carry no rounding.
@@ -230,6 +238,7 @@ impl World {
             container.pose = container.pose_target;
             if container.moved {
                 container.derive_pose();
+                self.report.pose_derivations += 1;
             }
         }
         self.emit_from_sources(start);
@@ -289,7 +298,9 @@ impl World {
                     dipping::host_surface_y(&self.containers, &self.dipping, i),
                 )
             });
-            self.containers[i].derive_level(solved);
+            if self.containers[i].derive_level(solved) {
+                self.report.level_solves += 1;
+            }
         }
     }
 }
