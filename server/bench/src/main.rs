@@ -31,18 +31,21 @@ use std::time::Instant;
 /// the finest table (1 mm) and the coarsest (any budget it meets).
 const BUDGETS_MM: [f64; 3] = [1e-6, 1.0, 1e3];
 
-/// Salva's settings, cheapest first (`--quick` runs the first only). See `docs/benchmarks.md`
-/// for why these: particle radii of a few mm are coarse for a 4 cm cup (12 to 17 particles
-/// across) but keep the whole run near half an hour on 2 cores.
+/// Salva's settings, cheapest first (`--quick` runs the first only); `docs/benchmarks.md` has
+/// the tuning runs behind them. Each particle size runs at the largest time step that loses no
+/// liquid in the tap scene (4 ms at 3.5 mm and 2 ms at 2.5 mm lose some), and the coarse size
+/// again at half that step; the density tolerance is 1 % (5 % saved about a tenth of the cost
+/// and changed nothing measurable). Radii of a few mm are coarse for a 4 cm cup (12 to 17
+/// particles across) but keep the whole run near 20 minutes on 2 cores.
 const SALVA: [SalvaSetting; 3] = [
     SalvaSetting {
         particle_radius_m: 3.5e-3,
-        dt_s: 1e-3,
+        dt_s: 2e-3,
         density_tolerance: 0.01,
     },
     SalvaSetting {
         particle_radius_m: 3.5e-3,
-        dt_s: 0.5e-3,
+        dt_s: 1e-3,
         density_tolerance: 0.01,
     },
     SalvaSetting {

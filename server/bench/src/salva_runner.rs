@@ -72,6 +72,8 @@ const SMOOTHING_FACTOR: f32 = 2.0;
 const XSPH_FLUID: f32 = 0.05;
 const SAMPLE_EVERY_S: f64 = 0.01;
 const FORGET_BEYOND_M: f64 = 0.2;
+/// Simulated time a filled vessel settles for before its scene starts (see `Sim::settle`).
+const SETTLE_S: f64 = 0.3;
 
 fn v(x: f64, y: f64, z: f64) -> Vector3<f32> {
     Vector3::new(x as f32, y as f32, z as f32)
@@ -182,30 +184,34 @@ impl Vessel {
     }
 
     /// Fluid filling the vessel to `height` at rest density, `spacing` apart on average: layers
-    /// of concentric rings, the outer ring and the bottom layer one spacing inside the
-    /// boundary (where salva's particles rest against it), so that the fluid starts at rest.
-    /// The layer spacing is stretched (by under half a spacing over the height) to end at
-    /// `height`, and the rings' spacing shrunk to keep the density.
+    /// of concentric rings around a centre particle, the outer ring and the bottom layer about
+    /// one spacing inside the boundary (where salva's particles rest against it), so that the
+    /// fluid starts near rest. Layer and ring spacings are stretched a little (under half a
+    /// spacing over the height or radius) to end where they must, and the spacing along each
+    /// ring set so that every particle has the volume `spacing³`.
     fn fill(&self, spacing: f64, height: f64) -> Vec<Vector3<f32>> {
         let r = -self.base_y;
         let layers = (height / spacing).round().max(1.0);
         let dy = height / layers;
-        let dh = (spacing.powi(3) / dy).sqrt();
         let mut points = Vec::new();
         for k in 0..layers as usize {
             let y = (k as f64 + 0.5) * dy;
-            let mut radius = Vessel::radius_at(&self.profile, y) + r - spacing;
-            while radius > 0.25 * dh {
-                let n = ((TAU * radius / dh).round() as usize).max(1);
+            points.push(v(0.0, y, 0.0));
+            let outer = Vessel::radius_at(&self.profile, y) + r - spacing;
+            let rings = (outer / spacing).round();
+            if rings < 1.0 {
+                continue;
+            }
+            let dr = outer / rings;
+            let along = spacing.powi(3) / (dy * dr);
+            for j in 1..=rings as usize {
+                let radius = j as f64 * dr;
+                let n = (TAU * radius / along).round() as usize;
                 for i in 0..n {
                     // Turn each ring a little so that rings do not line up spoke by spoke.
-                    let a = TAU * (i as f64 + 0.37 * k as f64 + 0.5 * radius / dh) / n as f64;
+                    let a = TAU * (i as f64 + 0.37 * (j + k) as f64) / n as f64;
                     points.push(v(radius * a.cos(), y, radius * a.sin()));
                 }
-                radius -= dh;
-            }
-            if radius > -0.25 * dh {
-                points.push(v(0.0, y, 0.0));
             }
         }
         points
@@ -245,12 +251,31 @@ impl Sim {
         let wall = vessel.boundary(setting.spacing());
         let boundary_particles = wall.len();
         let _ = world.add_boundary(Boundary::new(wall, InteractionGroups::default()));
-        Sim {
+        let mut sim = Sim {
             world,
             fluid,
             setting,
             vessel,
             boundary_particles,
+        };
+        if fill_height > 0.0 {
+            sim.settle();
+        }
+        sim
+    }
+
+    /// Lets the fluid as placed settle upright, its velocities zeroed after every step, so that
+    /// it starts at rest at salva's own density (DFSPH removes any density error within one
+    /// step, so even a 2 % over-dense start flings the top layer up at metres per second).
+    /// Not timed.
+    fn settle(&mut self) {
+        let steps = (SETTLE_S / self.setting.dt_s).round() as usize;
+        for _ in 0..steps {
+            self.world.step(self.setting.dt_s as f32, &downward());
+            self.fluid_mut()
+                .velocities
+                .iter_mut()
+                .for_each(|v| *v = Vector3::zeros());
         }
     }
 
