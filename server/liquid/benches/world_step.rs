@@ -1,9 +1,9 @@
-//! Steps per second of the world: the thesis's scene (section 5) and how the cost grows with
-//! particles in flight and with containers. Run with
-//! `cargo bench -p liquid --bench world_step`; prints markdown tables.
+//! Steps per second of the world: the thesis's convex and concave scenes (sections 4-5) and how
+//! the cost grows with particles in flight, with containers and with regions per container.
+//! Run with `cargo bench -p liquid --bench world_step`; prints markdown tables.
 
 use glam::{DQuat, DVec3};
-use liquid::{ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
+use liquid::{BoxRegion, ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -20,6 +20,46 @@ fn small_cup(id: &str, position: DVec3, movable: bool) -> ContainerSpec {
         pose: Pose::new(position, DQuat::IDENTITY),
         volume_ml: 0.0,
         gas_tight_walls: false,
+    }
+}
+
+/// The concave counterpart of `small_cup`: an L-shaped vessel of the cup's width and height
+/// (two regions), the simplest shape that holds liquid in two places.
+fn small_l_vessel(id: &str, position: DVec3, movable: bool) -> ContainerSpec {
+    ContainerSpec {
+        shape: Shape::LVessel {
+            arm_width: 0.07,
+            height: 0.1,
+            foot_length: 0.04,
+            foot_height: 0.04,
+        },
+        ..small_cup(id, position, movable)
+    }
+}
+
+/// A chain of `count` boxes stacked upright, alternately wide and narrow (a stack of bulbs and
+/// necks, concave at every joint), the top one with the mouth, half full.
+fn box_chain(count: usize) -> ContainerSpec {
+    // One expression per joint height, so that touching faces agree bit for bit.
+    let joint = |i: usize| 0.16 * (count - i) as f64 / count as f64;
+    let boxes: Vec<BoxRegion> = (0..count)
+        .map(|i| {
+            let half = if i % 2 == 0 { 0.03 } else { 0.015 };
+            BoxRegion {
+                min: DVec3::new(-half, joint(i + 1), -half),
+                max: DVec3::new(half, joint(i), half),
+                parent: i.checked_sub(1).map(|p| p as u32),
+            }
+        })
+        .collect();
+    let capacity_ml: f64 = boxes
+        .iter()
+        .map(|b| (b.max - b.min).element_product() * 1e6)
+        .sum();
+    ContainerSpec {
+        shape: Shape::BoxTree { boxes, mouth: None },
+        volume_ml: 0.5 * capacity_ml,
+        ..small_cup("chain", DVec3::new(0.0, 0.5, 0.0), true)
     }
 }
 
@@ -83,19 +123,66 @@ fn thesis_scene() -> Scene {
     }
 }
 
+/// The thesis's concave scene (Table 4.1): its convex scene with concave containers.
+fn thesis_concave_scene() -> Scene {
+    Scene {
+        containers: vec![
+            small_l_vessel("fixed", DVec3::new(0.0, 0.5, 0.0), false),
+            small_l_vessel("movable", DVec3::new(0.25, 0.5, 0.0), true),
+        ],
+        ..thesis_scene()
+    }
+}
+
+/// Faces over all regions of the scene's first container, and its region count.
+fn faces_and_regions(scene: &Scene) -> (usize, usize) {
+    let world = World::new(scene).expect("bench scene is valid");
+    let tree = world.containers()[0].regions();
+    let faces = tree
+        .regions()
+        .iter()
+        .map(|r| r.cavity.triangles().len())
+        .sum();
+    (faces, tree.len())
+}
+
 fn main() {
     let duration = Duration::from_millis(1_500);
-    println!("## The thesis's scene (section 5)\n");
-    println!("| scene | faces per container | steps/s | particles in flight | thesis |");
+    println!("## The thesis's scenes (sections 4-5), one run\n");
+    println!("| scene | regions | faces per container | steps/s | particles in flight | thesis |");
+    println!("|---|---|---|---|---|---|");
+    for (name, scene, thesis) in [
+        ("convex: fixed + moving cup", thesis_scene(), "850 fps"),
+        (
+            "concave: fixed + moving L-vessel",
+            thesis_concave_scene(),
+            "820 fps",
+        ),
+    ] {
+        let (faces, regions) = faces_and_regions(&scene);
+        let (rate, particles) = steps_per_second(&scene, 2_000, duration, Some(1));
+        println!(
+            "| tap 1 mL/step, {name} | {regions} | {faces} | {rate:.0} | {particles} | {thesis} (C, 1.8 GHz Opteron, rendering included) |"
+        );
+    }
+
+    println!("\n## Scaling with regions (one tilting box chain, half full, a 10 mL/s tap)\n");
+    println!("| regions | faces | steps/s | µs per step | µs per region-step |");
     println!("|---|---|---|---|---|");
-    let faces = World::new(&thesis_scene()).unwrap().containers()[0]
-        .cavity()
-        .triangles()
-        .len();
-    let (rate, particles) = steps_per_second(&thesis_scene(), 2_000, duration, Some(1));
-    println!(
-        "| tap 1 mL/step, fixed + moving cup | {faces} | {rate:.0} | {particles} | 850 fps (C, 1.8 GHz Opteron, rendering included) |"
-    );
+    for count in [1usize, 2, 4, 8, 16] {
+        let scene = Scene {
+            containers: vec![box_chain(count)],
+            sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
+            ..Scene::default()
+        };
+        let (faces, regions) = faces_and_regions(&scene);
+        let (rate, _) = steps_per_second(&scene, 1_000, duration, Some(0));
+        let micros = 1e6 / rate;
+        println!(
+            "| {regions} | {faces} | {rate:.0} | {micros:.2} | {:.3} |",
+            micros / regions as f64
+        );
+    }
 
     println!("\n## Scaling with particles in flight (one cup beside the stream)\n");
     println!("| particles in flight | steps/s | µs per step | ns per particle-step |");
