@@ -193,9 +193,9 @@ fn u_tube_tilt_moves_liquid_from_arm_to_arm_as_geometry_says() {
             }
         }
         let states = c.region_states();
-        for r in 0..3 {
-            close(states[r].surface_y.unwrap(), lo, 1e-9, "one level");
-            close(states[r].volume_ml, region_below(c, r, lo), 1e-6, "v_r(H)");
+        for (r, state) in states.iter().enumerate() {
+            close(state.surface_y.unwrap(), lo, 1e-9, "one level");
+            close(state.volume_ml, region_below(c, r, lo), 1e-6, "v_r(H)");
         }
         // +θ raises the right arm (+x): liquid moves into the left arm, and back for −θ.
         if theta > 0.0 {

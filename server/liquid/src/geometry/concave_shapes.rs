@@ -79,9 +79,12 @@ fn lathe_regions_split(
     extra: &[usize],
 ) -> Result<RegionTree, RegionError> {
     if profile.len() < 2
-        || profile
-            .windows(2)
-            .any(|w| !(w[1].1 > w[0].1) || !w[0].0.is_finite() || !w[1].0.is_finite())
+        || profile.windows(2).any(|w| {
+            // Heights not strictly increasing, NaN included.
+            w[1].1.partial_cmp(&w[0].1) != Some(std::cmp::Ordering::Greater)
+                || !w[0].0.is_finite()
+                || !w[1].0.is_finite()
+        })
     {
         // Let the convex lathe name the fault.
         shapes::lathe(profile, segments).map_err(RegionError::Shape)?;
