@@ -12,6 +12,18 @@ pub struct ContainerRecord {
     pub surface_y: f32,
     pub holder: u16,
     pub surface: Vec<[f32; 3]>,
+    /// Concave containers only (section 4).
+    pub regions: Vec<RegionRecord>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionRecord {
+    pub volume_ml: f32,
+    pub level: f32,
+    pub level_group: u16,
+    pub surface_group: u16,
+    pub has_surface: bool,
+    pub surface: Vec<[f32; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -91,7 +103,7 @@ impl Reader<'_> {
 pub fn decode(b: &[u8]) -> Result<Frame, String> {
     let mut r = Reader { b, at: 0 };
     let (version, kind) = (r.u8()?, r.u8()?);
-    if (version, kind) != (1, 1) {
+    if (version, kind) != (2, 1) {
         return Err(format!("version {version}, kind {kind}"));
     }
     let count = r.u16()?;
@@ -110,6 +122,25 @@ pub fn decode(b: &[u8]) -> Result<Frame, String> {
         let s = r.u16()?;
         let holder = r.u16()?;
         let surface = (0..s).map(|_| r.vec3()).collect::<Result<_, _>>()?;
+        let region_count = r.u16()?;
+        let _reserved = r.u16()?;
+        let regions = (0..region_count)
+            .map(|_| {
+                let (volume_ml, level) = (r.f32()?, r.f32()?);
+                let (level_group, surface_group) = (r.u16()?, r.u16()?);
+                let flags = r.u8()?;
+                let _pad = r.u8()?;
+                let s = r.u16()?;
+                Ok(RegionRecord {
+                    volume_ml,
+                    level,
+                    level_group,
+                    surface_group,
+                    has_surface: flags & 1 != 0,
+                    surface: (0..s).map(|_| r.vec3()).collect::<Result<_, String>>()?,
+                })
+            })
+            .collect::<Result<_, String>>()?;
         containers.push(ContainerRecord {
             position,
             orientation,
@@ -118,6 +149,7 @@ pub fn decode(b: &[u8]) -> Result<Frame, String> {
             surface_y,
             holder,
             surface,
+            regions,
         });
     }
     let e = r.u32()?;

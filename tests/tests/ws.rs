@@ -13,7 +13,7 @@ async fn an_observer_gets_the_hello_then_frames_it_can_decode() {
     let hello = hello(&mut ws).await;
     assert_eq!(
         (hello["type"].as_str(), hello["protocol"].as_u64()),
-        (Some("hello"), Some(1))
+        (Some("hello"), Some(2))
     );
     assert_eq!(hello["role"], "observer");
     assert_eq!(hello["scene"], server.get("/api/scene").await.json());

@@ -1,7 +1,7 @@
 // The WebSocket to /ws: decodes what arrives into the shared state, reconnects with
 // exponential back-off, and sends the controller's JSON messages.
 
-import { applyFrame, applyHello } from './state.js';
+import { applyFrame, applyHello, PROTOCOL } from './state.js';
 
 const BACKOFF_MIN_MS = 250;
 const BACKOFF_MAX_MS = 5000;
@@ -70,8 +70,8 @@ export class Connection {
       return;
     }
     if (msg.type === 'hello') {
-      if (msg.protocol !== 1) {
-        this.state.lastError = `the server speaks wire protocol ${msg.protocol}; this viewer speaks 1 (rebuild it)`;
+      if (msg.protocol !== PROTOCOL) {
+        this.state.lastError = `the server speaks wire protocol ${msg.protocol}; this viewer speaks ${PROTOCOL} (rebuild it)`;
       }
       applyHello(this.state, msg);
       this.state.connected = true;

@@ -3,15 +3,35 @@
 
 import { ParticleStore } from './particles.js';
 
-/** Most surface-polygon vertices kept per container (the wire allows 65 535). */
+/** Most surface-polygon vertices kept per container or region (the wire allows 65 535). */
 export const MAX_SURFACE = 1024;
+/** The wire protocol this viewer decodes (docs/wire.md). */
+export const PROTOCOL = 2;
+/** A region's surface group when it has no surface. */
+export const NO_GROUP = 0xffff;
 
 export const FLAG_PAUSED = 1;
 export const FLAG_RESYNC = 2;
 
 const LEDGER_FIELDS = ['initial', 'emitted', 'in_containers', 'in_flight', 'spilled', 'drift'];
 
+/** One convex region's liquid (concave containers, section 4), filled by each frame. */
+function makeRegion(spec) {
+  return {
+    parent: spec.parent ?? null,
+    capacity_ml: spec.capacity_ml,
+    volume_ml: 0,
+    level: NaN,
+    hasSurface: false,
+    levelGroup: 0,
+    surfaceGroup: NO_GROUP,
+    surfaceCount: 0,
+    surface: new Float32Array(MAX_SURFACE * 3),
+  };
+}
+
 function makeContainer(spec) {
+  const regionSpecs = Array.isArray(spec.regions) ? spec.regions : [];
   return {
     index: spec.index,
     id: spec.id,
@@ -31,6 +51,11 @@ function makeContainer(spec) {
     surfaceCount: 0,
     surface: new Float32Array(MAX_SURFACE * 3),
     holder: 0xffff,
+    // A concave container's regions, in the hello's order; frames fill the first
+    // `regionCount` (0 for a convex container, whose record says it all).
+    concave: regionSpecs.length > 1,
+    regions: regionSpecs.length > 1 ? regionSpecs.map(makeRegion) : [],
+    regionCount: 0,
   };
 }
 
@@ -108,7 +133,7 @@ export function applyFrame(state, buffer, now) {
     return false;
   }
   const dv = new DataView(buffer);
-  if (dv.getUint8(0) !== 1 || dv.getUint8(1) !== 1 || !layoutOk(dv, bytes)) {
+  if (dv.getUint8(0) !== PROTOCOL || dv.getUint8(1) !== 1 || !layoutOk(dv, bytes)) {
     state.badFrames++;
     return false;
   }
@@ -155,6 +180,7 @@ export function applyFrame(state, buffer, now) {
       for (let i = 0; i < n * 3; i++, p += 4) poly[i] = dv.getFloat32(p, true);
     }
     o += 44 + S * 12;
+    o = readRegions(dv, o, rec);
   }
 
   const particles = state.particles;
@@ -184,6 +210,37 @@ export function applyFrame(state, buffer, now) {
   return true;
 }
 
+/**
+ * The region records after a container record at `o` (into `rec` when it is known and
+ * concave); returns the offset after them. Region record: volume 0, level 4, level group 8,
+ * surface group 10, flags 12 (bit 0: has a surface), S at 14, polygon from 16.
+ */
+function readRegions(dv, o, rec) {
+  const R = dv.getUint16(o, true);
+  o += 4;
+  const regions = rec ? rec.regions : null;
+  const kept = regions ? Math.min(R, regions.length) : 0;
+  if (rec) rec.regionCount = kept;
+  for (let r = 0; r < R; r++) {
+    const S = dv.getUint16(o + 14, true);
+    if (r < kept) {
+      const reg = regions[r];
+      reg.volume_ml = dv.getFloat32(o, true);
+      reg.level = dv.getFloat32(o + 4, true);
+      reg.levelGroup = dv.getUint16(o + 8, true);
+      reg.surfaceGroup = dv.getUint16(o + 10, true);
+      reg.hasSurface = (dv.getUint8(o + 12) & 1) !== 0;
+      const n = S < MAX_SURFACE ? S : MAX_SURFACE;
+      reg.surfaceCount = n;
+      const poly = reg.surface;
+      let p = o + 16;
+      for (let i = 0; i < n * 3; i++, p += 4) poly[i] = dv.getFloat32(p, true);
+    }
+    o += 16 + S * 12;
+  }
+  return o;
+}
+
 /** Walks the frame's variable-length parts: true when every part fits in `bytes`. */
 function layoutOk(dv, bytes) {
   const count = dv.getUint16(2, true);
@@ -191,6 +248,13 @@ function layoutOk(dv, bytes) {
   for (let c = 0; c < count; c++) {
     if (o + 44 > bytes) return false;
     o += 44 + dv.getUint16(o + 40, true) * 12;
+    if (o + 4 > bytes) return false;
+    const R = dv.getUint16(o, true);
+    o += 4;
+    for (let r = 0; r < R; r++) {
+      if (o + 16 > bytes) return false;
+      o += 16 + dv.getUint16(o + 14, true) * 12;
+    }
   }
   if (o + 4 > bytes) return false;
   o += 4 + dv.getUint32(o, true) * 36;

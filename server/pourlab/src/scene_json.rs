@@ -4,13 +4,18 @@
 //! Must not touch the world: this is parsing only.
 
 use glam::{DQuat, DVec3};
-use liquid::{ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec};
+use liquid::{
+    BoxRegion, ContainerSpec, OutflowLaw, Pose, RegionMesh, Scene, SceneError, Shape, SourceSpec,
+};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 /// Segments of a lathe when the file gives none: smooth enough to look round, few enough
 /// for the exact level kernel.
 const DEFAULT_LATHE_SEGMENTS: u32 = 32;
+/// Most regions (or boxes) one concave container may have: a box tree's faces are cut on the
+/// grid of all its contacts, so an unbounded count would let one body build a huge mesh.
+pub const MAX_REGIONS: usize = 64;
 
 /// A whole scene: what `GET /api/scene` returns and `PUT /api/scene` takes, and what the
 /// built-in scene files contain. Missing fields take the model's defaults.
@@ -91,6 +96,10 @@ pub struct ContainerJson {
     pub pose: PoseJson,
     #[serde(default)]
     pub volume_ml: f64,
+    /// Walls that pass no gas (section 4, 3.14-3.16): an upturned bottle holds its liquid
+    /// until air can get in, then glugs. Default `false`: liquid leaves freely.
+    #[serde(default)]
+    pub gas_tight_walls: bool,
 }
 
 /// A container's cavity in its local frame: origin at the centre of the base, +y the axis,
@@ -130,10 +139,137 @@ pub enum ShapeJson {
         triangles: Vec<[u32; 3]>,
         mouth: Vec<u32>,
     },
+    /// A concave cavity given as its convex regions (section 4): one closed convex mesh per
+    /// region, exactly one with `parent` null (the mouth region). `whole`, if given, is the
+    /// whole cavity's closed mesh, whose volume the regions must add up to.
+    Regions {
+        regions: Vec<RegionJson>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        whole: Option<WholeJson>,
+    },
+    /// Axis-aligned boxes touching face to face, a tree (exactly one with `parent` null, the
+    /// mouth region); `mouth` is an `[[x0, z0], [x1, z1]]` rectangle on that box's top face,
+    /// the whole top face when absent.
+    BoxTree {
+        boxes: Vec<BoxJson>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mouth: Option<[[f64; 2]; 2]>,
+    },
+    /// Bulb and neck: two regions.
+    VolumetricFlask {
+        bulb_radius: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        #[serde(default = "lathe_segments")]
+        segments: u32,
+    },
+    /// Body, shoulder and neck: three regions.
+    Bottle {
+        body_radius: f64,
+        body_height: f64,
+        shoulder_height: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        #[serde(default = "lathe_segments")]
+        segments: u32,
+    },
+    /// Two square arms `width` wide, inner walls `gap` apart, joined by a bottom
+    /// `bottom_height` high; the left (-x) arm is open. Three regions.
+    UTube {
+        width: f64,
+        height: f64,
+        gap: f64,
+        bottom_height: f64,
+    },
+    /// An upright open arm and a closed foot along +x: two regions.
+    LVessel {
+        arm_width: f64,
+        height: f64,
+        foot_length: f64,
+        foot_height: f64,
+    },
+    /// A flask whose neck has a side arm `arm_height` above the bulb: three regions, a tree.
+    BranchedFlask {
+        bulb_radius: f64,
+        neck_radius: f64,
+        neck_height: f64,
+        arm_height: f64,
+        arm_width: f64,
+        arm_length: f64,
+        #[serde(default = "lathe_segments")]
+        segments: u32,
+    },
+}
+
+/// One region of a `regions` shape: a closed convex mesh with outward faces;
+/// `parent_faces` are its faces on the connection to `parent` (for the mouth region, whose
+/// `parent` is null, they are the mouth).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RegionJson {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    pub parent_faces: Vec<u32>,
+    #[serde(default)]
+    pub parent: Option<u32>,
+}
+
+/// The whole cavity of a `regions` shape, to check the regions against.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WholeJson {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// One box of a `box_tree` shape (local frame, metres).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BoxJson {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    #[serde(default)]
+    pub parent: Option<u32>,
 }
 
 fn lathe_segments() -> u32 {
     DEFAULT_LATHE_SEGMENTS
+}
+
+/// Each named number must be finite and > 0: the error names the first that is not.
+fn positive(field: &str, values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!("{field}.{name}: must be finite and > 0 (got {v})")),
+        None => Ok(()),
+    }
+}
+
+fn at_least_three(field: &str, segments: u32) -> Result<u32, String> {
+    if segments >= 3 {
+        Ok(segments)
+    } else {
+        Err(format!("{field}.segments: must be >= 3 (got {segments})"))
+    }
+}
+
+fn at_most_regions(field: &str, count: usize) -> Result<(), String> {
+    if count == 0 {
+        return Err(format!("{field}: at least one is needed"));
+    }
+    if count > MAX_REGIONS {
+        return Err(format!(
+            "{field}: at most {MAX_REGIONS} regions per container (got {count})"
+        ));
+    }
+    Ok(())
+}
+
+fn points(field: &str, vertices: &[[f64; 3]]) -> Result<Vec<DVec3>, String> {
+    vertices
+        .iter()
+        .enumerate()
+        .map(|(k, v)| vec3(&format!("{field}[{k}]"), *v))
+        .collect()
 }
 
 /// A pose: `position` plus either `orientation` (a quaternion `[x, y, z, w]`, normalised on
@@ -308,7 +444,236 @@ impl ShapeJson {
                 triangles: triangles.clone(),
                 mouth: mouth.clone(),
             },
+            ShapeJson::Regions { regions, whole } => {
+                let field = format!("{field}.regions");
+                at_most_regions(&format!("{field}.regions"), regions.len())?;
+                let regions = regions
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| {
+                        Ok(RegionMesh {
+                            vertices: points(
+                                &format!("{field}.regions[{k}].vertices"),
+                                &r.vertices,
+                            )?,
+                            triangles: r.triangles.clone(),
+                            parent_faces: r.parent_faces.clone(),
+                            parent: r.parent,
+                        })
+                    })
+                    .collect::<Result<_, String>>()?;
+                let whole = match whole {
+                    Some(w) => Some((
+                        points(&format!("{field}.whole.vertices"), &w.vertices)?,
+                        w.triangles.clone(),
+                    )),
+                    None => None,
+                };
+                Shape::Regions { regions, whole }
+            }
+            ShapeJson::BoxTree { boxes, mouth } => {
+                let field = format!("{field}.box_tree");
+                at_most_regions(&format!("{field}.boxes"), boxes.len())?;
+                let boxes = boxes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, b)| {
+                        Ok(BoxRegion {
+                            min: vec3(&format!("{field}.boxes[{k}].min"), b.min)?,
+                            max: vec3(&format!("{field}.boxes[{k}].max"), b.max)?,
+                            parent: b.parent,
+                        })
+                    })
+                    .collect::<Result<_, String>>()?;
+                let mouth = match mouth {
+                    Some([a, b]) if a.iter().chain(b).all(|x| x.is_finite()) => {
+                        Some(((a[0], a[1]), (b[0], b[1])))
+                    }
+                    Some(_) => {
+                        return Err(format!("{field}.mouth: every coordinate must be finite"));
+                    }
+                    None => None,
+                };
+                Shape::BoxTree { boxes, mouth }
+            }
+            ShapeJson::VolumetricFlask {
+                bulb_radius,
+                neck_radius,
+                neck_height,
+                segments,
+            } => {
+                let field = format!("{field}.volumetric_flask");
+                positive(
+                    &field,
+                    &[
+                        ("bulb_radius", *bulb_radius),
+                        ("neck_radius", *neck_radius),
+                        ("neck_height", *neck_height),
+                    ],
+                )?;
+                if *neck_radius >= 0.9 * bulb_radius {
+                    return Err(format!(
+                        "{field}.neck_radius: must be < 0.9 · bulb_radius (got {neck_radius})"
+                    ));
+                }
+                Shape::VolumetricFlask {
+                    bulb_radius: *bulb_radius,
+                    neck_radius: *neck_radius,
+                    neck_height: *neck_height,
+                    segments: at_least_three(&field, *segments)?,
+                }
+            }
+            ShapeJson::Bottle {
+                body_radius,
+                body_height,
+                shoulder_height,
+                neck_radius,
+                neck_height,
+                segments,
+            } => {
+                let field = format!("{field}.bottle");
+                positive(
+                    &field,
+                    &[
+                        ("body_radius", *body_radius),
+                        ("body_height", *body_height),
+                        ("shoulder_height", *shoulder_height),
+                        ("neck_radius", *neck_radius),
+                        ("neck_height", *neck_height),
+                    ],
+                )?;
+                if neck_radius >= body_radius {
+                    return Err(format!(
+                        "{field}.neck_radius: must be < body_radius (got {neck_radius})"
+                    ));
+                }
+                Shape::Bottle {
+                    body_radius: *body_radius,
+                    body_height: *body_height,
+                    shoulder_height: *shoulder_height,
+                    neck_radius: *neck_radius,
+                    neck_height: *neck_height,
+                    segments: at_least_three(&field, *segments)?,
+                }
+            }
+            ShapeJson::UTube {
+                width,
+                height,
+                gap,
+                bottom_height,
+            } => {
+                let field = format!("{field}.u_tube");
+                positive(
+                    &field,
+                    &[
+                        ("width", *width),
+                        ("height", *height),
+                        ("gap", *gap),
+                        ("bottom_height", *bottom_height),
+                    ],
+                )?;
+                if bottom_height >= height {
+                    return Err(format!(
+                        "{field}.bottom_height: must be < height (got {bottom_height})"
+                    ));
+                }
+                Shape::UTube {
+                    width: *width,
+                    height: *height,
+                    gap: *gap,
+                    bottom_height: *bottom_height,
+                }
+            }
+            ShapeJson::LVessel {
+                arm_width,
+                height,
+                foot_length,
+                foot_height,
+            } => {
+                let field = format!("{field}.l_vessel");
+                positive(
+                    &field,
+                    &[
+                        ("arm_width", *arm_width),
+                        ("height", *height),
+                        ("foot_length", *foot_length),
+                        ("foot_height", *foot_height),
+                    ],
+                )?;
+                if foot_height >= height {
+                    return Err(format!(
+                        "{field}.foot_height: must be < height (got {foot_height})"
+                    ));
+                }
+                Shape::LVessel {
+                    arm_width: *arm_width,
+                    height: *height,
+                    foot_length: *foot_length,
+                    foot_height: *foot_height,
+                }
+            }
+            ShapeJson::BranchedFlask {
+                bulb_radius,
+                neck_radius,
+                neck_height,
+                arm_height,
+                arm_width,
+                arm_length,
+                segments,
+            } => {
+                let field = format!("{field}.branched_flask");
+                positive(
+                    &field,
+                    &[
+                        ("bulb_radius", *bulb_radius),
+                        ("neck_radius", *neck_radius),
+                        ("neck_height", *neck_height),
+                        ("arm_height", *arm_height),
+                        ("arm_width", *arm_width),
+                        ("arm_length", *arm_length),
+                    ],
+                )?;
+                if *neck_radius >= 0.9 * bulb_radius {
+                    return Err(format!(
+                        "{field}.neck_radius: must be < 0.9 · bulb_radius (got {neck_radius})"
+                    ));
+                }
+                if arm_height + arm_width >= *neck_height {
+                    return Err(format!(
+                        "{field}.arm_height: arm_height + arm_width must be < neck_height \
+                         (got {arm_height} + {arm_width} >= {neck_height})"
+                    ));
+                }
+                Shape::BranchedFlask {
+                    bulb_radius: *bulb_radius,
+                    neck_radius: *neck_radius,
+                    neck_height: *neck_height,
+                    arm_height: *arm_height,
+                    arm_width: *arm_width,
+                    arm_length: *arm_length,
+                    segments: at_least_three(&field, *segments)?,
+                }
+            }
         })
+    }
+
+    /// The key the shape has in JSON (`bottle`, `box_tree`, ...), for error paths.
+    fn key(&self) -> &'static str {
+        match self {
+            ShapeJson::Cylinder { .. } => "cylinder",
+            ShapeJson::Frustum { .. } => "frustum",
+            ShapeJson::Box { .. } => "box",
+            ShapeJson::Bowl { .. } => "bowl",
+            ShapeJson::Lathe { .. } => "lathe",
+            ShapeJson::Mesh { .. } => "mesh",
+            ShapeJson::Regions { .. } => "regions",
+            ShapeJson::BoxTree { .. } => "box_tree",
+            ShapeJson::VolumetricFlask { .. } => "volumetric_flask",
+            ShapeJson::Bottle { .. } => "bottle",
+            ShapeJson::UTube { .. } => "u_tube",
+            ShapeJson::LVessel { .. } => "l_vessel",
+            ShapeJson::BranchedFlask { .. } => "branched_flask",
+        }
     }
 }
 
@@ -347,7 +712,7 @@ impl SceneJson {
                     shape: c.shape.to_shape(&format!("containers[{i}].shape"))?,
                     pose: c.pose.to_pose(&format!("containers[{i}].pose"))?,
                     volume_ml: c.volume_ml,
-                    gas_tight_walls: false,
+                    gas_tight_walls: c.gas_tight_walls,
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;
@@ -366,6 +731,38 @@ impl SceneJson {
             sources,
             containers,
         })
+    }
+}
+
+impl SceneJson {
+    /// A model error (`World::new`) prefixed with the JSON path of the container's shape it
+    /// concerns, and of the region for a region's mesh:
+    /// `containers[1].shape.regions.regions[2]: container "c": regions: region 2: ...`.
+    pub fn describe_model_error(&self, error: &SceneError) -> String {
+        let (container, region) = match error {
+            SceneError::Shape { container, .. } => (container, None),
+            SceneError::Regions {
+                container,
+                error: liquid::RegionError::Region { region, .. },
+            } => (container, Some(*region)),
+            SceneError::Regions { container, .. } => (container, None),
+            _ => return error.to_string(),
+        };
+        let Some((i, c)) = self
+            .containers
+            .iter()
+            .enumerate()
+            .find(|(_, c)| &c.id == container)
+        else {
+            return error.to_string();
+        };
+        let key = c.shape.key();
+        let part = match (region, &c.shape) {
+            (Some(r), ShapeJson::Regions { .. }) => format!(".regions[{r}]"),
+            (Some(r), ShapeJson::BoxTree { .. }) => format!(".boxes[{r}]"),
+            _ => String::new(),
+        };
+        format!("containers[{i}].shape.{key}{part}: {error}")
     }
 }
 
@@ -393,6 +790,23 @@ mod tests {
                 {"id": "b", "shape": {"cylinder": {"radius": "wide", "height": 0.1, "segments": 8}},
                  "pose": {"position": [0,0,0]}}]}"#,
             "containers[1].shape.cylinder.radius: invalid type",
+        );
+    }
+
+    #[test]
+    fn concave_shape_numbers_are_named() {
+        check_invalid(
+            r#"{"containers": [
+                {"id": "a", "shape": {"u_tube": {"width": 0.02, "height": 0.1, "gap": 0.03, "bottom_height": 0.02}},
+                 "pose": {"position": [0,0,0]}},
+                {"id": "b", "shape": {"bottle": {"body_radius": 0.03, "body_height": 0.1, "shoulder_height": 0.02,
+                 "neck_radius": -0.01, "neck_height": 0.04}}, "pose": {"position": [0,0,0]}}]}"#,
+            "containers[1].shape.bottle.neck_radius: must be finite and > 0",
+        );
+        check_invalid(
+            r#"{"containers": [{"id": "a", "shape": {"volumetric_flask": {"bulb_radius": 0.05,
+                "neck_radius": 0.01, "neck_height": 0.05, "segments": 2}}, "pose": {"position": [0,0,0]}}]}"#,
+            "containers[0].shape.volumetric_flask.segments: must be >= 3",
         );
     }
 

@@ -31,6 +31,19 @@ pub const BUILT_IN: &[BuiltIn] = &[
         about: "scooping: a fixed basin holding 12 L and a movable empty cup above it",
         json: include_str!("../scenes/scoop.json"),
     },
+    BuiltIn {
+        name: "concave",
+        about: "the thesis's concave scene (section 4): a tap (60 mL/s) over a fixed volumetric \
+                flask (bulb and neck), a movable bottle holding 250 mL to pour into it, and a \
+                fixed U-tube whose arms share one level",
+        json: include_str!("../scenes/concave.json"),
+    },
+    BuiltIn {
+        name: "glug",
+        about: "an upturned bottle with gas-tight walls holding 300 mL above a basin: liquid \
+                leaves only as air gets in, in glugs (3.14-3.16)",
+        json: include_str!("../scenes/glug.json"),
+    },
 ];
 
 /// A built-in scene by name, else a JSON file at that path. Errors name the field at fault.
@@ -72,6 +85,18 @@ mod tests {
             };
             assert_eq!(segments + 2, 14, "{}: walls + base + mouth", c.id);
         }
+    }
+
+    #[test]
+    fn concave_scenes_have_concave_containers() {
+        for (name, concave) in [("concave", 3), ("glug", 1)] {
+            let (_, scene) = load(name).unwrap();
+            let world = liquid::World::new(&scene).unwrap();
+            let count = world.containers().iter().filter(|c| c.is_concave()).count();
+            assert_eq!(count, concave, "{name}");
+        }
+        let (json, _) = load("glug").unwrap();
+        assert!(json.containers[0].gas_tight_walls);
     }
 
     #[test]

@@ -48,6 +48,51 @@ pub struct ContainerState {
     pub holder: Option<u16>,
     /// Simulated time at which its keyframe path ends, if one is running.
     pub path_until: Option<f64>,
+    /// Concave containers only (absent for convex ones): each convex region's liquid, in the
+    /// order of the hello's `regions` (section 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regions: Option<Vec<RegionOut>>,
+}
+
+/// One region of a concave container.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct RegionOut {
+    pub volume_ml: f64,
+    /// The region's whole volume.
+    pub capacity_ml: f64,
+    /// World height of the region's liquid level; null when it is empty.
+    pub level: Option<f64>,
+    /// Whether a surface is drawn for it (3.8-3.13): it holds liquid not covered by a
+    /// neighbour's.
+    pub has_surface: bool,
+    /// Regions with the same id share one level (3.3-3.5); the smallest region index.
+    pub level_group: u32,
+    /// Regions with the same id draw one joined surface (3.6-3.7); null without a surface.
+    pub surface_group: Option<u32>,
+    /// The region it connects to towards the mouth; null for the mouth region.
+    pub parent: Option<u32>,
+}
+
+fn regions_of(c: &liquid::Container) -> Option<Vec<RegionOut>> {
+    if !c.is_concave() {
+        return None;
+    }
+    let tree = c.regions().regions();
+    Some(
+        c.region_states()
+            .iter()
+            .zip(tree)
+            .map(|(s, r)| RegionOut {
+                volume_ml: s.volume_ml,
+                capacity_ml: s.capacity_ml,
+                level: s.surface_y,
+                has_surface: s.has_surface,
+                level_group: s.level_group,
+                surface_group: s.surface_group,
+                parent: r.parent,
+            })
+            .collect(),
+    )
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -132,6 +177,7 @@ pub fn snapshot(world: &World, extra: Extra<'_>) -> StateJson {
                     level_error_mm: c.level_error_m() * 1e3,
                     holder: extra.holders.get(i).copied().flatten(),
                     path_until: extra.path_until.get(i).copied().flatten(),
+                    regions: regions_of(c),
                 }
             })
             .collect(),

@@ -6,13 +6,14 @@
 use bytes::{BufMut, Bytes, BytesMut};
 use glam::DVec3;
 use liquid::geometry::LevelMethod;
-use liquid::{ParticleEvent, World};
+use liquid::{Cavity, ParticleEvent, RegionTree, World};
 use serde::Serialize;
 use std::sync::Arc;
 
 use crate::scene_json::SceneJson;
 
-pub const PROTOCOL: u8 = 1;
+/// 2: container records end with per-region records (concave containers, section 4).
+pub const PROTOCOL: u8 = 2;
 pub const KIND_FRAME: u8 = 1;
 pub const FLAG_PAUSED: u32 = 1;
 /// The frame lists every particle in flight: drop all particles first.
@@ -22,6 +23,11 @@ pub const HEADER_LEN: usize = 72;
 pub const EMISSION_LEN: usize = 36;
 pub const END_LEN: usize = 8;
 pub const NO_HOLDER: u16 = 0xFFFF;
+/// A region's surface group when it has no surface.
+pub const NO_GROUP: u16 = 0xFFFF;
+/// Bytes of a region record before its surface polygon.
+pub const REGION_LEN: usize = 16;
+pub const REGION_HAS_SURFACE: u8 = 1;
 pub const END_CAPTURED: u8 = 0;
 pub const END_LANDED: u8 = 1;
 /// Event bytes kept between two frames before the sim gives up on deltas and publishes a
@@ -185,15 +191,54 @@ impl FrameEncoder {
             out.put_f32_le(c.volume_ml() as f32);
             out.put_f32_le(c.max_volume_ml() as f32);
             out.put_f32_le(c.surface_y().map_or(f32::NAN, |y| y as f32));
-            c.surface_polygon(&mut self.polygon);
-            let count = self.polygon.len().min(usize::from(u16::MAX));
-            out.put_u16_le(count as u16);
-            out.put_u16_le(holders.get(i).copied().unwrap_or(NO_HOLDER));
-            for p in &self.polygon[..count] {
-                put_vec3(&mut out, *p);
+            // A concave container's surfaces are in its region records only.
+            if c.is_concave() {
+                self.polygon.clear();
+            } else {
+                c.surface_polygon(&mut self.polygon);
             }
+            self.put_polygon_count(&mut out);
+            out.put_u16_le(holders.get(i).copied().unwrap_or(NO_HOLDER));
+            self.put_polygon(&mut out);
+            self.regions(&mut out, c);
         }
         out
+    }
+
+    fn put_polygon_count(&self, out: &mut BytesMut) {
+        out.put_u16_le(self.polygon.len().min(usize::from(u16::MAX)) as u16);
+    }
+
+    fn put_polygon(&self, out: &mut BytesMut) {
+        let count = self.polygon.len().min(usize::from(u16::MAX));
+        for p in &self.polygon[..count] {
+            put_vec3(out, *p);
+        }
+    }
+
+    /// The region records: none for a convex container (its record says it all).
+    fn regions(&mut self, out: &mut BytesMut, c: &liquid::Container) {
+        let states = if c.is_concave() {
+            c.region_states()
+        } else {
+            &[]
+        };
+        out.put_u16_le(states.len().min(usize::from(u16::MAX)) as u16);
+        out.put_u16_le(0);
+        for (r, s) in states.iter().enumerate().take(usize::from(u16::MAX)) {
+            out.put_f32_le(s.volume_ml as f32);
+            out.put_f32_le(s.surface_y.map_or(f32::NAN, |y| y as f32));
+            out.put_u16_le(s.level_group.min(u32::from(NO_GROUP) - 1) as u16);
+            out.put_u16_le(
+                s.surface_group
+                    .map_or(NO_GROUP, |g| g.min(u32::from(NO_GROUP) - 1) as u16),
+            );
+            out.put_u8(if s.has_surface { REGION_HAS_SURFACE } else { 0 });
+            out.put_u8(0);
+            c.region_surface_polygon(r, &mut self.polygon);
+            self.put_polygon_count(out);
+            self.put_polygon(out);
+        }
     }
 
     fn full_message(&mut self, world: &World, holders: &[u16], flags: u32) -> (Bytes, usize, u32) {
@@ -282,7 +327,24 @@ pub struct HelloContainer {
     pub movable: bool,
     pub capacity_ml: f64,
     pub level_method: &'static str,
+    pub gas_tight_walls: bool,
+    /// The mouth region's cavity (the whole cavity of a convex container).
     pub mesh: HelloMesh,
+    /// Every convex region (one for a convex container, the same as `mesh`), in the order of
+    /// the frames' region records.
+    pub regions: Vec<HelloRegion>,
+}
+
+/// One convex region of a container: its closed mesh, its parent (null for the mouth region),
+/// and which faces lie on connection faces (inside the container: not glass).
+#[derive(Debug, Serialize)]
+pub struct HelloRegion {
+    pub parent: Option<u32>,
+    pub capacity_ml: f64,
+    /// `mouth`: for the mouth region the real mouth, for another its face to its parent.
+    pub mesh: HelloMesh,
+    /// Indices into `mesh.triangles` of the faces on connections to its parent or children.
+    pub connection_faces: Vec<u32>,
 }
 
 #[derive(Debug, Serialize)]
@@ -323,30 +385,53 @@ pub fn level_method_name(m: LevelMethod) -> &'static str {
     }
 }
 
+impl HelloMesh {
+    fn of(cavity: &Cavity) -> HelloMesh {
+        let triangles = cavity.triangles().to_vec();
+        let mouth = (0..triangles.len() as u32)
+            .filter(|f| cavity.is_mouth_face(*f))
+            .collect();
+        HelloMesh {
+            vertices: cavity.vertices().iter().map(|v| v.to_array()).collect(),
+            triangles,
+            mouth,
+        }
+    }
+}
+
+fn hello_regions(tree: &RegionTree) -> Vec<HelloRegion> {
+    tree.regions()
+        .iter()
+        .enumerate()
+        .map(|(r, region)| {
+            let faces = region.cavity.triangles().len() as u32;
+            HelloRegion {
+                parent: region.parent,
+                capacity_ml: region.cavity.volume() * liquid::ML_PER_M3,
+                mesh: HelloMesh::of(&region.cavity),
+                connection_faces: (0..faces)
+                    .filter(|&f| tree.face_connection(r, f).is_some())
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
 impl HelloBody {
     pub fn new(world: &World, scene: Arc<SceneJson>, rate: u32, stream_rate: u32) -> HelloBody {
         let containers = world
             .containers()
             .iter()
             .enumerate()
-            .map(|(index, c)| {
-                let cavity = c.cavity();
-                let triangles = cavity.triangles().to_vec();
-                let mouth = (0..triangles.len() as u32)
-                    .filter(|f| cavity.is_mouth_face(*f))
-                    .collect();
-                HelloContainer {
-                    index,
-                    id: c.id().to_string(),
-                    movable: c.movable(),
-                    capacity_ml: c.capacity_ml(),
-                    level_method: level_method_name(c.level_method()),
-                    mesh: HelloMesh {
-                        vertices: cavity.vertices().iter().map(|v| v.to_array()).collect(),
-                        triangles,
-                        mouth,
-                    },
-                }
+            .map(|(index, c)| HelloContainer {
+                index,
+                id: c.id().to_string(),
+                movable: c.movable(),
+                capacity_ml: c.capacity_ml(),
+                level_method: level_method_name(c.level_method()),
+                gas_tight_walls: c.gas_tight_walls(),
+                mesh: HelloMesh::of(c.cavity()),
+                regions: hello_regions(c.regions()),
             })
             .collect();
         let sources = world
@@ -418,6 +503,12 @@ mod tests {
         for _ in 0..containers {
             let s = u16::from_le_bytes([b[at + 40], b[at + 41]]) as usize;
             at += 44 + s * 12;
+            let regions = u16::from_le_bytes([b[at], b[at + 1]]);
+            at += 4;
+            for _ in 0..regions {
+                let s = u16::from_le_bytes([b[at + 14], b[at + 15]]) as usize;
+                at += REGION_LEN + s * 12;
+            }
         }
         let e = u32_at(b, at);
         at += 4 + e as usize * EMISSION_LEN;
@@ -485,6 +576,52 @@ mod tests {
         let f = enc.publish(&w, &[], false, 1, 1, false);
         assert!(f.resync);
         assert_eq!(f.emission_count as usize, w.particles().len());
+    }
+
+    #[test]
+    fn concave_containers_send_region_records_and_meshes() {
+        let (json, scene) = scenes::load("concave").unwrap();
+        let mut w = World::new(&scene).unwrap();
+        for _ in 0..300 {
+            w.step();
+        }
+        let mut enc = FrameEncoder::default();
+        let f = enc.publish(&w, &[], false, 1, 1, false);
+        decode_counts(&f.message);
+        // Walk to the bottle's (container 1) region records: the flask's come first.
+        let b = &f.message;
+        let mut at = HEADER_LEN;
+        let mut volumes = Vec::new();
+        for c in w.containers() {
+            let s = u16::from_le_bytes([b[at + 40], b[at + 41]]) as usize;
+            assert_eq!(s, 0, "a concave container's surfaces are per region");
+            at += 44;
+            let regions = u16::from_le_bytes([b[at], b[at + 1]]) as usize;
+            assert_eq!(regions, c.regions().len());
+            at += 4;
+            let mut sum = 0.0;
+            for r in 0..regions {
+                sum += f64::from(f32::from_le_bytes(b[at..at + 4].try_into().unwrap()));
+                let has_surface = b[at + 12] & REGION_HAS_SURFACE != 0;
+                assert_eq!(has_surface, c.region_states()[r].has_surface);
+                let s = u16::from_le_bytes([b[at + 14], b[at + 15]]) as usize;
+                assert_eq!(s >= 3, has_surface, "a polygon exactly for a surface");
+                at += REGION_LEN + s * 12;
+            }
+            volumes.push(sum);
+        }
+        assert!(
+            volumes[1] > 249.0,
+            "the bottle holds its 250 mL: {volumes:?}"
+        );
+        let body = HelloBody::new(&w, Arc::new(json), 1000, 60);
+        let v: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
+        let regions = v["containers"][1]["regions"].as_array().unwrap();
+        assert_eq!(regions.len(), 3);
+        assert!(regions[0]["parent"].is_null());
+        for r in regions {
+            assert!(!r["connection_faces"].as_array().unwrap().is_empty());
+        }
     }
 
     #[test]

@@ -90,6 +90,10 @@ async fn the_openapi_document_lists_every_route_and_schema() {
     for name in [
         "SceneJson",
         "ShapeJson",
+        "RegionJson",
+        "BoxJson",
+        "WholeJson",
+        "RegionOut",
         "PoseJson",
         "StateJson",
         "PathBody",
