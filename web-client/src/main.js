@@ -2,7 +2,7 @@
 // The socket writes `state`; the animation loop reads it (see state.js).
 
 import './style.css';
-import { createState, ledgerObject } from './state.js';
+import { createState, ledgerObject, NO_GROUP } from './state.js';
 import { Connection } from './connection.js';
 import { View } from './view.js';
 import { Interaction } from './interaction.js';
@@ -105,6 +105,19 @@ function snapshot() {
         position: Array.from(c.pos),
         orientation: Array.from(c.quat),
         screen: view.screenBox(i),
+        // Concave containers only: each region's liquid and what the page draws for it.
+        regions: c.concave
+          ? c.regions.map((r, k) => ({
+              volume_ml: r.volume_ml,
+              capacity_ml: r.capacity_ml,
+              level: r.level,
+              has_surface: r.hasSurface,
+              level_group: r.levelGroup,
+              surface_group: r.surfaceGroup === NO_GROUP ? null : r.surfaceGroup,
+              surface_vertices: r.surfaceCount,
+              drawn: view.partsDrawn(i)[k] || null,
+            }))
+          : null,
       })),
     },
   };

@@ -104,13 +104,21 @@ export class Panel {
       const vol = el('span', { class: 'num' }, '–');
       const fill = el('div', { class: 'fill' });
       const tag = el('span', { class: 'tag' }, c.movable ? 'movable' : 'fixed');
+      // A concave container lists its regions (mouth region first), each with its volume.
+      const regions = c.regions.map((reg, i) => {
+        const rvol = el('span', { class: 'num' }, '–');
+        const rtag = el('span', { class: 'tag' }, '');
+        const line = el('div', { class: 'rline' }, el('span', { class: 'rid' }, i === 0 ? 'region 0 · mouth' : `region ${i}`), rtag, rvol);
+        return { line, rvol, rtag, reg };
+      });
       const row = el(
         'div',
         { class: 'crow' },
         el('div', { class: 'cline' }, el('span', { class: 'cid' }, c.id), tag, vol),
         el('div', { class: 'bar' }, fill),
+        ...regions.map((r) => r.line),
       );
-      return { row, vol, fill, tag, rec: c };
+      return { row, vol, fill, tag, rec: c, regions };
     });
     this.containerBox.replaceChildren(...this.rows.map((r) => r.row));
     this.buildControls(hello);
@@ -239,6 +247,13 @@ export class Panel {
       r.fill.style.width = `${(frac * 100).toFixed(1)}%`;
       const held = c.holder !== 0xffff;
       setText(r.tag, held ? (c.holder === state.slot ? 'held by you' : 'held') : c.movable ? 'movable' : 'fixed');
+      for (const line of r.regions) {
+        const reg = line.reg;
+        setText(line.rvol, `${fmt(reg.volume_ml)} / ${fmt(reg.capacity_ml)} mL`);
+        // Which surface it shows (3.8-3.13): its own, one joined with a neighbour, or none.
+        const joined = reg.hasSurface && c.regions.some((o) => o !== reg && o.hasSurface && o.surfaceGroup === reg.surfaceGroup);
+        setText(line.rtag, !reg.hasSurface ? (reg.volume_ml > 1e-6 ? 'covered' : '') : joined ? 'joined surface' : 'surface');
+      }
     }
     for (let i = 0; i < LEDGER_FIELDS.length; i++) setText(this.ledgerCells[LEDGER_FIELDS[i]], fmt(state.ledger[i], i === 5 ? 3 : 1));
     const r = this.rates;

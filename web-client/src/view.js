@@ -20,6 +20,7 @@ const _q2 = new THREE.Quaternion();
 const _v = new THREE.Vector3();
 const _v2 = new THREE.Vector3();
 const _m = new THREE.Matrix4();
+const _up = new THREE.Vector3();
 
 function makeBlobTexture() {
   const c = document.createElement('canvas');
@@ -276,16 +277,19 @@ export class View {
     }
   }
 
-  makeContainer(spec) {
-    const mesh = spec.mesh || { vertices: [], triangles: [], mouth: [] };
+  /**
+   * One drawn convex piece of a container (the whole of a convex one, a region of a concave
+   * one): glass from the faces not in `open`, a liquid body from the faces not in `inner`
+   * clipped at its level, and its surface as a fan. Added to `group`.
+   */
+  makePart(spec, mesh, open, inner, group) {
     const verts = new Float32Array(mesh.vertices.length * 3);
     mesh.vertices.forEach((v, i) => verts.set(v, i * 3));
-    const mouth = new Set(mesh.mouth || []);
     const wallIdx = [];
-    const allIdx = [];
+    const bodyIdx = [];
     mesh.triangles.forEach((t, f) => {
-      allIdx.push(t[0], t[1], t[2]);
-      if (!mouth.has(f)) wallIdx.push(t[0], t[1], t[2]);
+      if (!open.has(f)) wallIdx.push(t[0], t[1], t[2]);
+      if (!inner.has(f)) bodyIdx.push(t[0], t[1], t[2]);
     });
 
     const wallGeom = new THREE.BufferGeometry();
@@ -294,12 +298,9 @@ export class View {
     const glassGeom = toCreasedNormals(wallGeom, (35 * Math.PI) / 180);
     const bodyGeomIndexed = new THREE.BufferGeometry();
     bodyGeomIndexed.setAttribute('position', new THREE.BufferAttribute(verts.slice(), 3));
-    bodyGeomIndexed.setIndex(allIdx);
+    bodyGeomIndexed.setIndex(bodyIdx);
     const bodyGeom = toCreasedNormals(bodyGeomIndexed, (35 * Math.PI) / 180);
     bodyGeomIndexed.dispose();
-
-    const group = new THREE.Group();
-    group.name = spec.id;
 
     const glass = new THREE.Mesh(
       glassGeom,
@@ -322,6 +323,7 @@ export class View {
     glass.userData.container = spec.index;
     group.add(glass);
 
+    // Edges of the glass; a region's open rim (its joint to a neighbour) shows as a seam.
     const edges = new THREE.LineSegments(
       new THREE.EdgesGeometry(wallGeom, 25),
       new THREE.LineBasicMaterial({ color: spec.movable ? 0x3d6f8f : 0x6b7c88, transparent: true, opacity: 0.85 }),
@@ -386,17 +388,50 @@ export class View {
     surface.visible = false;
     group.add(surface);
 
-    this.world.add(group);
-    if (spec.movable) this.pickables.push(glass);
-
     glassGeom.computeBoundingBox();
+    return {
+      glass,
+      edges,
+      body,
+      surface,
+      surfAttr,
+      normAttr,
+      clipWorld,
+      clipLocal: new THREE.Plane(new THREE.Vector3(0, -1, 0), 0),
+      box: glassGeom.boundingBox,
+    };
+  }
+
+  makeContainer(spec) {
+    const group = new THREE.Group();
+    group.name = spec.id;
+    const regions = Array.isArray(spec.regions) && spec.regions.length > 1 ? spec.regions : null;
+    let parts;
+    if (regions) {
+      // A concave container: one part per convex region. The mouth region's mouth is open;
+      // connection faces are inside the container, neither glass nor the liquid's skin.
+      parts = regions.map((r) => {
+        const inner = new Set(r.connection_faces || []);
+        const open = new Set(inner);
+        if (r.parent === null || r.parent === undefined) for (const f of r.mesh.mouth || []) open.add(f);
+        return this.makePart(spec, r.mesh, open, inner, group);
+      });
+    } else {
+      const mesh = spec.mesh || { vertices: [], triangles: [], mouth: [] };
+      parts = [this.makePart(spec, mesh, new Set(mesh.mouth || []), new Set(), group)];
+    }
+
+    this.world.add(group);
+    if (spec.movable) for (const p of parts) this.pickables.push(p.glass);
+
+    const box = new THREE.Box3();
+    for (const p of parts) box.union(p.box);
     const pivot = new THREE.Vector3();
-    glassGeom.boundingBox.getCenter(pivot);
+    box.getCenter(pivot);
 
     let blob = null;
     if (this.blobTexture) {
-      const bb = glassGeom.boundingBox;
-      const r = 0.5 * Math.hypot(bb.max.x - bb.min.x, bb.max.z - bb.min.z) * 1.15;
+      const r = 0.5 * Math.hypot(box.max.x - box.min.x, box.max.z - box.min.z) * 1.15;
       blob = new THREE.Mesh(
         new THREE.PlaneGeometry(2 * r, 2 * r),
         new THREE.MeshBasicMaterial({ map: this.blobTexture, transparent: true, depthWrite: false }),
@@ -408,18 +443,12 @@ export class View {
     return {
       spec,
       group,
-      glass,
-      edges,
-      body,
-      surface,
-      surfAttr,
-      normAttr,
-      clipWorld,
-      clipLocal: new THREE.Plane(new THREE.Vector3(0, -1, 0), 0),
+      parts,
+      concave: !!regions,
       framesSeen: -1,
       pivot,
       blob,
-      box: glassGeom.boundingBox.clone(),
+      box,
       // A locally commanded pose that overrides the frames while this page holds it.
       override: false,
       overridePos: new THREE.Vector3(),
@@ -505,7 +534,7 @@ export class View {
     const box = new THREE.Box3();
     for (const c of this.containers) {
       c.group.updateMatrixWorld(true);
-      box.expandByObject(c.glass);
+      for (const p of c.parts) box.expandByObject(p.glass);
     }
     for (const t of this.taps) box.expandByObject(t.group);
     if (box.isEmpty()) return;
@@ -606,28 +635,47 @@ export class View {
       c.blob.scale.set(k, k, 1);
     }
 
-    const hasLiquid = rec.volume_ml > 1e-6 && Number.isFinite(rec.surface_y);
-    c.body.visible = hasLiquid;
-    c.surface.visible = hasLiquid && rec.surfaceCount >= 3;
-    if (!hasLiquid) return;
-
-    if (c.framesSeen !== frames) {
+    const fresh = c.framesSeen !== frames;
+    if (fresh) {
       c.framesSeen = frames;
-      // Bring the frame's world surface into the container's frame at that frame's pose, so it
-      // moves with the interpolated (or locally commanded) pose in between frames.
+      // The frame's world surfaces go into the container's frame at that frame's pose, so they
+      // move with the interpolated (or locally commanded) pose in between frames.
       _v2.set(rec.pos[0], rec.pos[1], rec.pos[2]);
       _q.set(rec.quat[0], rec.quat[1], rec.quat[2], rec.quat[3]);
       _m.compose(_v2, _q, _v.set(1, 1, 1)).invert();
-      c.clipLocal.normal.set(0, -1, 0);
-      c.clipLocal.constant = rec.surface_y;
-      c.clipLocal.applyMatrix4(_m);
-      const n = rec.surfaceCount;
-      const arr = c.surfAttr.array;
-      const nrm = c.normAttr.array;
-      const src = rec.surface;
       // Local up = inverse rotation applied to world up.
-      _q.invert();
-      _v2.set(0, 1, 0).applyQuaternion(_q);
+      _up.set(0, 1, 0).applyQuaternion(_q.invert());
+    }
+    if (!c.concave) {
+      const hasLiquid = rec.volume_ml > 1e-6 && Number.isFinite(rec.surface_y);
+      this.updatePart(c.parts[0], g, fresh, hasLiquid, rec.surface_y, rec.surface, hasLiquid ? rec.surfaceCount : 0);
+      return;
+    }
+    const regions = rec.regions;
+    for (let r = 0; r < c.parts.length; r++) {
+      const reg = r < rec.regionCount ? regions[r] : null;
+      const hasLiquid = reg !== null && reg.volume_ml > 1e-6 && Number.isFinite(reg.level);
+      // A region covered by its neighbour's liquid (3.8-3.13) draws its body, not a surface.
+      const count = hasLiquid && reg.hasSurface ? reg.surfaceCount : 0;
+      this.updatePart(c.parts[r], g, fresh, hasLiquid, hasLiquid ? reg.level : 0, hasLiquid ? reg.surface : null, count);
+    }
+  }
+
+  /**
+   * One part's liquid: its body clipped at world height `level`, and its surface polygon `src`
+   * (`count` world vertices) as a fan. `_m` and `_up` hold the frame's world-to-local map.
+   */
+  updatePart(part, g, fresh, hasLiquid, level, src, count) {
+    part.body.visible = hasLiquid;
+    part.surface.visible = hasLiquid && count >= 3;
+    if (!hasLiquid) return;
+    if (fresh) {
+      part.clipLocal.normal.set(0, -1, 0);
+      part.clipLocal.constant = level;
+      part.clipLocal.applyMatrix4(_m);
+      const n = count;
+      const arr = part.surfAttr.array;
+      const nrm = part.normAttr.array;
       // Wind the fan counter-clockwise seen from above (its front face up): the sign of the
       // polygon's area about world up (Newell's formula, y component).
       let area = 0;
@@ -640,17 +688,24 @@ export class View {
         arr[k] = _v.x;
         arr[k + 1] = _v.y;
         arr[k + 2] = _v.z;
-        nrm[k] = _v2.x;
-        nrm[k + 1] = _v2.y;
-        nrm[k + 2] = _v2.z;
+        nrm[k] = _up.x;
+        nrm[k + 1] = _up.y;
+        nrm[k + 2] = _up.z;
       }
-      c.surfAttr.needsUpdate = true;
-      c.normAttr.needsUpdate = true;
-      c.surface.geometry.setDrawRange(0, n >= 3 ? (n - 2) * 3 : 0);
+      part.surfAttr.needsUpdate = true;
+      part.normAttr.needsUpdate = true;
+      part.surface.geometry.setDrawRange(0, n >= 3 ? (n - 2) * 3 : 0);
     }
-    c.clipWorld.copy(c.clipLocal).applyMatrix4(g.matrixWorld);
+    part.clipWorld.copy(part.clipLocal).applyMatrix4(g.matrixWorld);
     // Lift the clip a hair above the surface so the fan covers the cut without a gap.
-    c.clipWorld.constant += 0.0004;
+    part.clipWorld.constant += 0.0004;
+  }
+
+  /** What each part of container `index` draws now (for tests): body and surface shown. */
+  partsDrawn(index) {
+    const c = this.containers[index];
+    if (!c) return [];
+    return c.parts.map((p) => ({ body: p.body.visible, surface: p.surface.visible }));
   }
 
   updateParticles(now) {
