@@ -41,7 +41,8 @@ pub const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "glug",
         about: "an upturned bottle with gas-tight walls holding 300 mL above a basin: liquid \
-                leaves only as air gets in, in glugs (3.14-3.16)",
+                leaves its body only as air gets in (3.14-3.16), slower than through walls \
+                that pass gas",
         json: include_str!("../scenes/glug.json"),
     },
 ];
@@ -97,6 +98,34 @@ mod tests {
         }
         let (json, _) = load("glug").unwrap();
         assert!(json.containers[0].gas_tight_walls);
+    }
+
+    /// 3.14-3.16: the upturned bottle drains into the basin; with its gas-tight walls the
+    /// body lets liquid go only as air gets in (3.16), so it takes longer to lose half its
+    /// liquid than with walls that pass gas. Both conserve the total.
+    #[test]
+    fn the_glug_bottle_drains_slower_with_gas_tight_walls() {
+        let (_, mut scene) = load("glug").unwrap();
+        let mut half_time = Vec::new();
+        for gas_tight in [true, false] {
+            scene.containers[0].gas_tight_walls = gas_tight;
+            let mut world = liquid::World::new(&scene).unwrap();
+            let mut steps = 0;
+            while world.containers()[0].volume_ml() > 150.0 && steps < 5_000 {
+                world.step();
+                steps += 1;
+                assert!(world.ledger().balances());
+            }
+            half_time.push(steps);
+        }
+        let [tight, passing] = half_time[..] else {
+            unreachable!()
+        };
+        assert!(passing < 5_000, "it drains");
+        assert!(
+            f64::from(tight) > 1.3 * f64::from(passing),
+            "gas-tight {tight} steps to half, gas-passing {passing}"
+        );
     }
 
     #[test]
