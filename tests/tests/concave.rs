@@ -89,7 +89,7 @@ fn every_concave_shape() -> Value {
     json!({
         "outflow": "instant",
         "containers": [
-            {"id": "flask", "shape": {"volumetric_flask": {"bulb_radius": 0.05, "neck_radius": 0.015,
+            {"id": "flask", "movable": true, "shape": {"volumetric_flask": {"bulb_radius": 0.05, "neck_radius": 0.015,
                 "neck_height": 0.06, "segments": 12}}, "pose": upright(0.0), "volume_ml": 300.0},
             {"id": "bottle", "movable": true, "gas_tight_walls": true,
                 "shape": {"bottle": {"body_radius": 0.03, "body_height": 0.08, "shoulder_height": 0.02,
