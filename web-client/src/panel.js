@@ -252,7 +252,7 @@ export class Panel {
         setText(line.rvol, `${fmt(reg.volume_ml)} / ${fmt(reg.capacity_ml)} mL`);
         // Which surface it shows (3.8-3.13): its own, one joined with a neighbour, or none.
         const joined = reg.hasSurface && c.regions.some((o) => o !== reg && o.hasSurface && o.surfaceGroup === reg.surfaceGroup);
-        setText(line.rtag, !reg.hasSurface ? (reg.volume_ml > 1e-6 ? 'covered' : '') : joined ? 'joined surface' : 'surface');
+        setText(line.rtag, !reg.hasSurface ? (reg.volume_ml > 1e-6 ? 'covered' : '') : joined ? 'joined' : 'surface');
       }
     }
     for (let i = 0; i < LEDGER_FIELDS.length; i++) setText(this.ledgerCells[LEDGER_FIELDS[i]], fmt(state.ledger[i], i === 5 ? 3 : 1));

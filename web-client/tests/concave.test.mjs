@@ -4,7 +4,7 @@
 
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
-import { api, containerState, countBlue, freePort, launch, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
+import { TOKEN, api, center, containerState, countBlue, freePort, launch, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
 
 let server;
 let browser;
@@ -88,7 +88,7 @@ describe('concave containers', () => {
     }
   });
 
-  test('a full bulb under liquid in the neck draws its body but no surface (3.8-3.13)', async () => {
+  test('the drawing rules (3.8-3.13): a covered bulb, a joined U-tube surface, separate arm surfaces', async () => {
     const original = await api(server.base, 'GET', '/api/scene', undefined, null);
     const { page, errors } = await openViewer(browser, server.base);
     try {
@@ -97,6 +97,7 @@ describe('concave containers', () => {
       const scene = structuredClone(original);
       scene.sources[0].on = false;
       scene.containers[0].volume_ml = bulb + 10;
+      scene.containers[2].volume_ml = 60;
       await api(server.base, 'PUT', '/api/scene', scene);
       const s = await poll('the page to show the neck holding liquid', async () => {
         const s = await snapshot(page);
@@ -114,10 +115,73 @@ describe('concave containers', () => {
           { body: true, surface: false },
         ],
       );
+      // 60 mL in the U-tube stay below the top of its bottom (75 mL): all three regions' levels
+      // lie within their connection faces, so they draw one joined surface (3.10-3.11).
+      const u = pageContainer(s, 'u_tube');
+      assert.deepEqual(
+        u.regions.map((r) => [r.level_group, r.surface_group, r.drawn.surface]),
+        [
+          [0, 0, true],
+          [0, 0, true],
+          [0, 0, true],
+        ],
+        JSON.stringify(u.regions),
+      );
+      await poll('the panel to say joined', async () => /region 1\s+joined/.test(await page.locator('#panel').innerText()));
       await shot(page, 'concave-03-neck');
+
+      // 150 mL cover the bottom: one level, two separate arm surfaces, none for the bottom
+      // (3.12-3.13).
+      scene.containers[2].volume_ml = 150;
+      await api(server.base, 'PUT', '/api/scene', scene);
+      const s2 = await poll('the page to show the covered U-tube bottom', async () => {
+        const s = await snapshot(page);
+        const r = pageContainer(s, 'u_tube').regions;
+        return s.hellos >= 3 && r[0].volume_ml > 50 && r[1].drawn?.body && !r[1].drawn.surface ? s : null;
+      });
+      const u2 = pageContainer(s2, 'u_tube');
+      assert.deepEqual(
+        u2.regions.map((r) => [r.level_group, r.drawn.body, r.drawn.surface]),
+        [
+          [0, true, true],
+          [0, true, false],
+          [0, true, true],
+        ],
+      );
+      assert.notEqual(u2.regions[0].surface_group, u2.regions[2].surface_group, 'separate surfaces');
+      assert.ok(Math.abs(u2.regions[0].level - u2.regions[2].level) < 1e-5, 'at one level');
+      await shot(page, 'concave-04-u-tube');
       assert.deepEqual(errors, []);
     } finally {
       await api(server.base, 'PUT', '/api/scene', original).catch(() => {});
+      await page.close();
+    }
+  });
+
+  test('a controller grabs the bottle and tilts it with the wheel: it pours from its body', async () => {
+    await api(server.base, 'POST', '/api/sim/reset');
+    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    try {
+      await waitDrawing(page);
+      const full = (await containerState(server.base, 'bottle')).regions[2].volume_ml;
+      const at = center(pageContainer(await snapshot(page), 'bottle').screen);
+      await page.mouse.move(at.x, at.y);
+      await page.mouse.down();
+      await poll('the page to hold the bottle', async () => (await snapshot(page)).holding === 'bottle');
+      for (let i = 0; i < 16; i++) await page.mouse.wheel(0, 100); // 16 × 100 px × 0.06°/px = 96°
+      const low = await poll('the bottle to pour out 40 mL', async () => {
+        const b = await containerState(server.base, 'bottle');
+        return b.volume_ml < 250 - 40 ? b : null;
+      }, { timeout: 30000, interval: 200 });
+      await shot(page, 'concave-05-bottle-tilted');
+      await page.mouse.up();
+      // The regions add up to the volume but for the fraction of a particle owed to the
+      // outflow (less than 1 / particles_per_ml = 0.1 mL).
+      const sum = low.regions.reduce((a, r) => a + r.volume_ml, 0);
+      assert.ok(sum <= low.volume_ml + 1e-9 && sum > low.volume_ml - 0.1 - 1e-9, `regions ${sum} vs ${low.volume_ml}`);
+      assert.ok(low.regions[2].volume_ml < full - 40, `the body gave its liquid: ${JSON.stringify(low.regions)}`);
+      assert.deepEqual(errors, []);
+    } finally {
       await page.close();
     }
   });
