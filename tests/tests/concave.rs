@@ -28,6 +28,16 @@ fn region_volumes(c: &Value) -> Vec<f64> {
         .collect()
 }
 
+/// The regions hold the container's volume but for the fraction of a particle the outflow
+/// owes (counted in `volume_ml` until it makes up a particle: under 1 / N = 0.1 mL here).
+fn assert_regions_add_up(c: &Value) {
+    let (sum, volume) = (region_volumes(c).iter().sum::<f64>(), f(&c["volume_ml"]));
+    assert!(
+        sum <= volume + 1e-9 && sum > volume - 0.1 - 1e-9,
+        "regions {sum} vs {volume}: {c}"
+    );
+}
+
 fn assert_balanced(state: &Value) {
     let l = &state["ledger"];
     let lhs = f(&l["initial_ml"]) + f(&l["emitted_ml"]);
@@ -269,10 +279,7 @@ async fn tilting_moves_liquid_between_regions_and_conserves_the_ledger() {
     let bottle = container(&after, "bottle");
     let b = f(&bottle["volume_ml"]);
     assert!(b < 100.0 - 1.0, "the upturned bottle gives liquid: {b}");
-    assert!(
-        (total(&region_volumes(bottle)) - b).abs() < 1e-6,
-        "{bottle}"
-    );
+    assert_regions_add_up(bottle);
     assert_balanced(&after);
     assert!(f(&after["ledger"]["in_flight_ml"]) + f(&after["ledger"]["spilled_ml"]) > 1.0);
 }
