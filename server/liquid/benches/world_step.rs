@@ -134,6 +134,36 @@ fn thesis_concave_scene() -> Scene {
     }
 }
 
+/// The shapes of the server's `concave` scene under the thesis's tap and drive: a fixed
+/// volumetric flask (2 regions) and a moving bottle (3 regions), 16 segments each.
+fn flask_and_bottle_scene() -> Scene {
+    let flask = ContainerSpec {
+        shape: Shape::VolumetricFlask {
+            bulb_radius: 0.06,
+            neck_radius: 0.022,
+            neck_height: 0.08,
+            segments: 16,
+        },
+        ..small_cup("flask", DVec3::new(0.0, 0.5, 0.0), false)
+    };
+    let bottle = ContainerSpec {
+        shape: Shape::Bottle {
+            body_radius: 0.035,
+            body_height: 0.1,
+            shoulder_height: 0.03,
+            neck_radius: 0.012,
+            neck_height: 0.04,
+            segments: 16,
+        },
+        volume_ml: 250.0,
+        ..small_cup("bottle", DVec3::new(0.25, 0.5, 0.0), true)
+    };
+    Scene {
+        containers: vec![flask, bottle],
+        ..thesis_scene()
+    }
+}
+
 /// Faces over all regions of the scene's first container, and its region count.
 fn faces_and_regions(scene: &Scene) -> (usize, usize) {
     let world = World::new(scene).expect("bench scene is valid");
@@ -152,17 +182,26 @@ fn main() {
     println!("| scene | regions | faces per container | steps/s | particles in flight | thesis |");
     println!("|---|---|---|---|---|---|");
     for (name, scene, thesis) in [
-        ("convex: fixed + moving cup", thesis_scene(), "850 fps"),
+        (
+            "convex: fixed + moving cup",
+            thesis_scene(),
+            "850 fps (C, 1.8 GHz Opteron, rendering included)",
+        ),
         (
             "concave: fixed + moving L-vessel",
             thesis_concave_scene(),
-            "820 fps",
+            "820 fps (C, 1.8 GHz Opteron, rendering included)",
+        ),
+        (
+            "concave: fixed flask + moving bottle (16 segments)",
+            flask_and_bottle_scene(),
+            "–",
         ),
     ] {
         let (faces, regions) = faces_and_regions(&scene);
         let (rate, particles) = steps_per_second(&scene, 2_000, duration, Some(1));
         println!(
-            "| tap 1 mL/step, {name} | {regions} | {faces} | {rate:.0} | {particles} | {thesis} (C, 1.8 GHz Opteron, rendering included) |"
+            "| tap 1 mL/step, {name} | {regions} | {faces} | {rate:.0} | {particles} | {thesis} |"
         );
     }
 
