@@ -300,6 +300,23 @@ async fn bad_concave_shapes_are_refused_naming_the_field_and_leave_the_world_alo
         json!([0.03, 0.0, 0.03]);
     let mut orphan = every_concave_shape();
     orphan["containers"][6]["shape"]["regions"]["regions"][1]["parent"] = json!(7);
+    let mut out_of_range = every_concave_shape();
+    out_of_range["containers"][6]["shape"]["regions"]["regions"][0]["triangles"][3] =
+        json!([0, 1, 999]);
+    let mut cycle = every_concave_shape();
+    cycle["containers"][6]["shape"]["regions"]["regions"][0]["parent"] = json!(1);
+    let mut whole = every_concave_shape();
+    // The whole cavity given as the top box only: half the regions' volume.
+    let top = box_mesh(0.05, 0.1);
+    whole["containers"][6]["shape"]["regions"]["whole"] = top;
+    let mut too_many = every_concave_shape();
+    too_many["containers"][5]["shape"]["box_tree"]["boxes"] = (0..65)
+        .map(|i| {
+            let y = f64::from(i) * 0.001;
+            json!({"min": [0.0, y, 0.0], "max": [0.01, y + 0.001, 0.01],
+                   "parent": if i == 0 { Value::Null } else { json!(i - 1) }})
+        })
+        .collect();
     let mut wrong_type = every_concave_shape();
     wrong_type["containers"][0]["shape"]["volumetric_flask"]["neck_height"] = json!("tall");
     let cases = [
@@ -313,7 +330,14 @@ async fn bad_concave_shapes_are_refused_naming_the_field_and_leave_the_world_alo
         ),
         (apart, "containers[5].shape.box_tree: "),
         (not_convex, "containers[6].shape.regions.regions[1]: "),
-        (orphan, "containers[6].shape.regions: "),
+        (orphan, "containers[6].shape.regions.regions[1]: "),
+        (out_of_range, "containers[6].shape.regions.regions[0]: "),
+        (cycle, "containers[6].shape.regions: "),
+        (whole, "containers[6].shape.regions: "),
+        (
+            too_many,
+            "containers[5].shape.box_tree.boxes: at most 64 regions per container (got 65)",
+        ),
         (
             wrong_type,
             "containers[0].shape.volumetric_flask.neck_height: invalid type",

@@ -739,13 +739,17 @@ impl SceneJson {
     /// concerns, and of the region for a region's mesh:
     /// `containers[1].shape.regions.regions[2]: container "c": regions: region 2: ...`.
     pub fn describe_model_error(&self, error: &SceneError) -> String {
+        use liquid::RegionError as R;
         let (container, region) = match error {
             SceneError::Shape { container, .. } => (container, None),
-            SceneError::Regions {
-                container,
-                error: liquid::RegionError::Region { region, .. },
-            } => (container, Some(*region)),
-            SceneError::Regions { container, .. } => (container, None),
+            SceneError::Regions { container, error } => match error {
+                R::Region { region, .. }
+                | R::BadParent { region, .. }
+                | R::Cycle { region }
+                | R::ConnectionNotMatched { region, .. }
+                | R::ConnectionNotPlanar { region, .. } => (container, Some(*region)),
+                _ => (container, None),
+            },
             _ => return error.to_string(),
         };
         let Some((i, c)) = self
