@@ -104,11 +104,11 @@ export class Panel {
       const vol = el('span', { class: 'num' }, '–');
       const fill = el('div', { class: 'fill' });
       const tag = el('span', { class: 'tag' }, c.movable ? 'movable' : 'fixed');
-      // A concave container lists its regions (mouth region first), each with its volume.
+      // A concave container lists its regions, each with its volume; the mouth region says so.
       const regions = c.regions.map((reg, i) => {
         const rvol = el('span', { class: 'num' }, '–');
         const rtag = el('span', { class: 'tag' }, '');
-        const line = el('div', { class: 'rline' }, el('span', { class: 'rid' }, i === 0 ? 'region 0 · mouth' : `region ${i}`), rtag, rvol);
+        const line = el('div', { class: 'rline' }, el('span', { class: 'rid' }, reg.parent === null ? `region ${i} · mouth` : `region ${i}`), rtag, rvol);
         return { line, rvol, rtag, reg };
       });
       const row = el(
