@@ -80,6 +80,7 @@ fn lathe_regions_split(
 ) -> Result<RegionTree, RegionError> {
     if profile.len() < 2
         || profile.windows(2).any(|w| {
+            // Heights not strictly increasing, NaN included.
             w[1].1.partial_cmp(&w[0].1) != Some(std::cmp::Ordering::Greater)
                 || !w[0].0.is_finite()
                 || !w[1].0.is_finite()
