@@ -74,6 +74,9 @@ pub(crate) struct RegionDerived {
     pub level_y: f64,
     /// What it keeps when the mouth's level group pours down to F (its share of V_m).
     pub keep_ml: f64,
+    /// For a level group's first region: whether liquid crossed into or out of the group in
+    /// this flow pass (a group's volumes are stale until the next unification).
+    pub flowed: bool,
 }
 
 /// One region's liquid, as a viewer or server shows it (section 4, 3.6-3.13).
@@ -773,10 +776,14 @@ impl Container {
         let mut moved = false;
         let f_y = self.derived.outflow_world.y;
         let root_group = self.groups[self.root];
+        for d in &mut self.region_derived {
+            d.flowed = false;
+        }
         for c in 0..self.connection_range.len() {
             let connection = &self.regions.connections()[c];
             let (p, ch) = (connection.parent as usize, connection.child as usize);
-            if self.groups[p] == self.groups[ch] {
+            let (gp, gc) = (self.groups[p] as usize, self.groups[ch] as usize);
+            if gp == gc || self.region_derived[gp].flowed || self.region_derived[gc].flowed {
                 continue;
             }
             let (low, high) = self.connection_range[c];
@@ -794,26 +801,67 @@ impl Container {
                 if self.groups[from] == root_group && f_y < low - LEVEL_EPS_M {
                     continue;
                 }
-                let spare = self.region_ml[from] - self.region_volume_below_world(from, low);
-                let room = if s_to < low {
-                    self.region_volume_below_world(to, low) - self.region_ml[to]
+                // Whole level groups, not single regions: a group shares one level, so what
+                // lies above `low` is the group's and it drains in one pass (taking a region's
+                // share only, the next unification refills the region and the flow creeps).
+                // Gas-tight, with the neighbour's level within [low_ab, high_ab): it fills to
+                // high_ab at most, the region drains to the neighbour's level at most.
+                let (drain_to, fill_to) = if s_to < low {
+                    (low, low)
                 } else {
-                    // Gas-tight, the neighbour's level within [low_ab, high_ab): it fills to
-                    // high_ab at most, the region drains to the neighbour's level at most.
-                    let spare_to =
-                        self.region_ml[from] - self.region_volume_below_world(from, s_to.max(low));
-                    (self.region_volume_below_world(to, high) - self.region_ml[to]).min(spare_to)
+                    (s_to.max(low), high)
                 };
-                let amount = spare.min(room).min(self.region_ml[from]);
+                let spare =
+                    self.group_volume_ml(from) - self.group_volume_below_world(from, drain_to);
+                let room = self.group_volume_below_world(to, fill_to) - self.group_volume_ml(to);
+                let amount = spare.min(room);
                 if amount > EMPTY_ML {
-                    self.region_ml[from] -= amount;
-                    self.region_ml[to] += amount;
+                    self.move_between_groups(from, drain_to, to, fill_to, amount);
+                    self.region_derived[gp].flowed = true;
+                    self.region_derived[gc].flowed = true;
                     moved = true;
                     break;
                 }
             }
         }
         moved
+    }
+
+    /// Moves `amount` mL from the level group of `from` (taken from its regions' liquid above
+    /// `drain_to`) into the group of `to` (given to its regions' room below `fill_to`), so that
+    /// every region stays within [0, its capacity]; `amount` is at most both totals.
+    fn move_between_groups(
+        &mut self,
+        from: usize,
+        drain_to: f64,
+        to: usize,
+        fill_to: f64,
+        amount: f64,
+    ) {
+        let (g_from, g_to) = (self.groups[from], self.groups[to]);
+        let mut left = amount;
+        for k in 0..self.region_ml.len() {
+            if self.groups[k] == g_from && left > 0.0 {
+                let spare =
+                    (self.region_ml[k] - self.region_volume_below_world(k, drain_to)).max(0.0);
+                let take = spare.min(left).min(self.region_ml[k]);
+                self.region_ml[k] -= take;
+                left -= take;
+            }
+        }
+        let taken = amount - left;
+        let mut left = taken;
+        for k in 0..self.region_ml.len() {
+            if self.groups[k] == g_to && left > 0.0 {
+                let room =
+                    (self.region_volume_below_world(k, fill_to) - self.region_ml[k]).max(0.0);
+                let give = room.min(left);
+                self.region_ml[k] += give;
+                left -= give;
+            }
+        }
+        // Rounding between the two sums: the rest goes back where it came from.
+        self.region_ml[from] += left;
     }
 
     /// The host's group (of region `r`) at the level dipping solved: V_k = v_k(y) for the
