@@ -23,6 +23,7 @@ use crate::path::{MAX_DURATION_S, MAX_KEYFRAMES};
 use crate::scene_json::{self, ParseError, PoseJson, SceneJson, TiltJson};
 use crate::sim::{MAX_STEP_REQUEST, PathTimes, SimInput, SimStatus};
 use crate::state::StateJson;
+use crate::tracker::api as tracker;
 
 /// Most request bodies: a path of 1000 keyframes is ~150 kB.
 pub const BODY_LIMIT: usize = 1 << 20;
@@ -64,6 +65,9 @@ pub fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(resume))
         .routes(routes!(reset))
         .routes(routes!(step))
+        .routes(routes!(tracker::get_tracker))
+        .routes(routes!(tracker::get_calibration, tracker::put_calibration))
+        .routes(routes!(tracker::capture))
         .routes(routes!(healthz))
         .routes(routes!(metrics))
         .routes(routes!(openapi_json))

@@ -1,5 +1,6 @@
 //! The running server's shared state and its router: `app(state)` for tests with `oneshot`,
-//! `Server::start` to build the world and its thread. Owns wiring only.
+//! `Server::start` to build the world and its thread, the tracker and the recorder. Owns
+//! wiring only.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -10,7 +11,10 @@ use tokio::sync::watch;
 
 use crate::config::{Config, Limits};
 use crate::metrics::Metrics;
-use crate::sim::{self, SimConfig, SimHandle, SimThread};
+use crate::record::{self, RecorderThread};
+use crate::sim::{self, Session, SimConfig, SimHandle, SimThread};
+use crate::tracker::calibration::CalibrationStore;
+use crate::tracker::{Tracker, TrackerView};
 use crate::{api, web};
 
 #[derive(Clone)]
@@ -28,6 +32,10 @@ pub struct Inner {
     pub shutdown: watch::Receiver<bool>,
     /// Which controller slots (the `holder` numbers of the wire format) are taken.
     pub slots: Mutex<Vec<bool>>,
+    /// A replay: every request that would change the world is refused.
+    pub read_only: bool,
+    pub calibration: Arc<CalibrationStore>,
+    pub tracker: Option<Arc<TrackerView>>,
 }
 
 impl std::ops::Deref for AppState {
@@ -53,6 +61,8 @@ pub fn app(state: AppState) -> Router {
 pub struct Server {
     pub state: AppState,
     sim: SimThread,
+    tracker: Option<Tracker>,
+    recorder: Option<RecorderThread>,
     shutdown: watch::Sender<bool>,
 }
 
@@ -64,14 +74,30 @@ impl Server {
         let sim_config = SimConfig {
             rate: config.rate,
             stream_rate: config.stream_rate,
+            smoothing_s: config.smoothing_s,
+        };
+        let calibration = Arc::new(CalibrationStore::open(config.calibration_file.clone())?);
+        let (session, recorder) = match (&config.replay, &config.record) {
+            (Some(entries), _) => (Session::Replay(entries.clone()), None),
+            (None, Some(file)) => {
+                let (recorder, thread) = record::start(file)?;
+                tracing::info!(file = %file.display(), "recording every input");
+                (Session::Live(Some(recorder)), Some(thread))
+            }
+            (None, None) => (Session::Live(None), None),
         };
         let (sim, handle) = sim::start(
             world,
             Arc::new(config.scene.clone()),
             sim_config,
             metrics.clone(),
+            session,
         )
         .context("starting the simulation thread")?;
+        let tracker = match (&config.tracker, &config.replay) {
+            (Some(t), None) => Some(Tracker::start(t, handle.clone(), calibration.clone())?),
+            _ => None,
+        };
         let (shutdown, shutdown_rx) = watch::channel(false);
         let state = AppState(Arc::new(Inner {
             sim: handle,
@@ -86,10 +112,15 @@ impl Server {
                 false;
                 config.limits.max_clients.min(usize::from(u16::MAX - 1))
             ]),
+            read_only: config.replay.is_some(),
+            calibration,
+            tracker: tracker.as_ref().map(Tracker::view),
         }));
         Ok(Server {
             state,
             sim,
+            tracker,
+            recorder,
             shutdown,
         })
     }
@@ -99,9 +130,16 @@ impl Server {
         self.shutdown.send_replace(true);
     }
 
-    /// Stops and joins the simulation thread.
+    /// Stops the tracker, then the simulation thread (which writes the recording's `end`),
+    /// then waits for the recording to be written out.
     pub fn stop(self) {
         self.begin_shutdown();
+        if let Some(t) = self.tracker {
+            t.stop();
+        }
         self.sim.stop();
+        if let Some(r) = self.recorder {
+            r.finish();
+        }
     }
 }

@@ -32,6 +32,9 @@ impl FromRequestParts<AppState> for Controller {
         parts: &mut Parts,
         state: &AppState,
     ) -> Result<Controller, ApiError> {
+        if state.read_only {
+            return Err(ApiError::ReadOnly);
+        }
         let Some(expected) = state.token() else {
             return Ok(Controller);
         };

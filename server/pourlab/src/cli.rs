@@ -1,14 +1,17 @@
-//! The command line (clap): `pourlab serve` and `pourlab scenes`. Owns argument parsing and
-//! turning it into a `Config`; nothing here runs the server.
+//! The command line (clap): `pourlab serve`, `pourlab replay`, `pourlab scenes` and
+//! `pourlab health`. Owns argument parsing and turning it into a `Config`; nothing here runs
+//! the server.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::auth::random_token;
 use crate::config::{Config, Limits};
-use crate::scenes;
+use crate::tracker::smooth::DEFAULT_TAU_S;
+use crate::tracker::{Binding, TrackerConfig};
+use crate::{record, scenes};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -25,6 +28,9 @@ pub struct Cli {
 pub enum Command {
     /// Run the world and serve the viewer, the HTTP API and the WebSocket.
     Serve(ServeArgs),
+    /// Play a recording (`serve --record FILE`) back for viewers: the same world step for
+    /// step, read-only; it pauses at the recording's end.
+    Replay(ReplayArgs),
     /// List the built-in scenes.
     Scenes,
     /// Check that a running server answers `/healthz` (exit status 0 when it does); the
@@ -66,6 +72,66 @@ pub struct ServeArgs {
     /// when first needed.
     #[arg(long, default_value = "data", env = "POURLAB_DATA")]
     pub data: PathBuf,
+    /// The ISOTRAK II's serial device (e.g. /dev/ttyUSB0, or an emulator's pty); empty: none.
+    #[arg(long, env = "POURLAB_TRACKER")]
+    pub tracker: Option<String>,
+    /// The tracker's line speed (set by switches on the unit).
+    #[arg(long, default_value_t = 115_200, env = "POURLAB_TRACKER_BAUD", value_parser = clap::value_parser!(u32).range(1..))]
+    pub tracker_baud: u32,
+    /// The tracker's record format.
+    #[arg(long, value_enum, default_value_t = TrackerFormat::Ascii, env = "POURLAB_TRACKER_FORMAT")]
+    pub tracker_format: TrackerFormat,
+    /// Which container a receiver moves, `STATION=CONTAINER` (repeat, or comma-separated);
+    /// a bare station moves the scene's first movable container.
+    #[arg(
+        long,
+        default_value = "1",
+        env = "POURLAB_TRACKER_STATION",
+        value_delimiter = ','
+    )]
+    pub tracker_station: Vec<Binding>,
+    /// Time constant of the tracker pose smoothing in ms (0: none).
+    #[arg(long, default_value_t = DEFAULT_TAU_S * 1e3, env = "POURLAB_TRACKER_SMOOTHING_MS")]
+    pub tracker_smoothing_ms: f64,
+    /// The tracker's calibration file; default `<data>/calibration.json`.
+    #[arg(long, env = "POURLAB_CALIBRATION")]
+    pub calibration: Option<PathBuf>,
+    /// Write every input (tracker samples, poses, paths, taps, grabs, scenes) to FILE as JSON
+    /// lines, for `pourlab replay`; empty: no recording.
+    #[arg(long, env = "POURLAB_RECORD")]
+    pub record: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TrackerFormat {
+    Ascii,
+    Binary,
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A recording written by `pourlab serve --record FILE`.
+    pub file: PathBuf,
+    /// Address to listen on (port 0 picks a free port; the start-up line shows which).
+    #[arg(long, default_value = "127.0.0.1:8080", env = "POURLAB_BIND")]
+    pub bind: SocketAddr,
+    /// World steps per second.
+    #[arg(long, default_value_t = 1000, env = "POURLAB_RATE", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub rate: u32,
+    /// Frames per second streamed to viewers.
+    #[arg(long, default_value_t = 60, env = "POURLAB_STREAM_RATE", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub stream_rate: u32,
+    /// Directory of the viewer's built files.
+    #[arg(long, default_value = "web-client/dist", env = "POURLAB_WEB")]
+    pub web: PathBuf,
+    /// Most WebSocket clients at once.
+    #[arg(long, default_value_t = Limits::default().max_clients, env = "POURLAB_MAX_CLIENTS")]
+    pub max_clients: usize,
+}
+
+/// An empty value (as compose passes for an unset variable) means "not set".
+fn non_empty<T: AsRef<std::ffi::OsStr>>(v: Option<T>) -> Option<T> {
+    v.filter(|v| !v.as_ref().is_empty())
 }
 
 #[derive(Debug, Args)]
@@ -90,6 +156,21 @@ impl ServeArgs {
                 self.rate
             );
         }
+        let ms = self.tracker_smoothing_ms;
+        if !(ms.is_finite() && (0.0..=10_000.0).contains(&ms)) {
+            anyhow::bail!("--tracker-smoothing-ms must be 0 to 10000 (got {ms})");
+        }
+        let tracker = non_empty(self.tracker).map(|port| TrackerConfig {
+            port,
+            baud: self.tracker_baud,
+            format: match self.tracker_format {
+                TrackerFormat::Ascii => isotrak::codec::Format::Ascii,
+                TrackerFormat::Binary => isotrak::codec::Format::Binary,
+            },
+            bindings: self.tracker_station,
+        });
+        let calibration_file =
+            non_empty(self.calibration).unwrap_or_else(|| self.data.join("calibration.json"));
         Ok(Config {
             bind: self.bind,
             scene,
@@ -102,6 +183,43 @@ impl ServeArgs {
                 max_clients: self.max_clients,
                 ..Limits::default()
             },
+            calibration_file,
+            tracker,
+            smoothing_s: ms / 1e3,
+            record: non_empty(self.record),
+            replay: None,
+        })
+    }
+}
+
+impl ReplayArgs {
+    pub fn into_config(self) -> anyhow::Result<Config> {
+        let recording = record::load(&self.file)?;
+        if self.stream_rate > self.rate {
+            anyhow::bail!(
+                "--stream-rate ({}) cannot exceed --rate ({})",
+                self.stream_rate,
+                self.rate
+            );
+        }
+        Ok(Config {
+            bind: self.bind,
+            scene: recording.scene,
+            rate: self.rate,
+            stream_rate: self.stream_rate,
+            token: None,
+            web_dir: self.web,
+            // A replay writes nothing.
+            data_dir: PathBuf::new(),
+            limits: Limits {
+                max_clients: self.max_clients,
+                ..Limits::default()
+            },
+            calibration_file: PathBuf::new(),
+            tracker: None,
+            smoothing_s: recording.smoothing_s,
+            record: None,
+            replay: Some(recording.entries),
         })
     }
 }

@@ -3,7 +3,9 @@
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
+use crate::record::Entry;
 use crate::scene_json::SceneJson;
+use crate::tracker::TrackerConfig;
 
 #[derive(Clone, Debug)]
 pub struct Config {
@@ -21,6 +23,16 @@ pub struct Config {
     /// Where the server writes its files (calibration, recordings).
     pub data_dir: PathBuf,
     pub limits: Limits,
+    /// The tracker's calibration file (default `<data_dir>/calibration.json`).
+    pub calibration_file: PathBuf,
+    /// The ISOTRAK II, if one is attached.
+    pub tracker: Option<TrackerConfig>,
+    /// Time constant of the tracker pose smoothing (s); 0 turns it off.
+    pub smoothing_s: f64,
+    /// Write every input to this file (JSON lines, `record`).
+    pub record: Option<PathBuf>,
+    /// Show a recording instead of taking inputs: nothing may change the world.
+    pub replay: Option<Vec<Entry>>,
 }
 
 /// WebSocket limits (docs/wire.md).

@@ -37,6 +37,10 @@ pub enum ApiError {
     Busy,
     /// The simulation thread has stopped (shutting down).
     Unavailable,
+    /// A replay is being shown: nothing may change the world.
+    ReadOnly,
+    /// A file the request had to write could not be written (the change was not made).
+    Storage(String),
 }
 
 impl ApiError {
@@ -68,6 +72,12 @@ impl ApiError {
                 "unavailable",
                 "the simulation has stopped".into(),
             ),
+            ApiError::ReadOnly => (
+                StatusCode::FORBIDDEN,
+                "read_only",
+                "this server replays a recording: it can be watched, not changed".into(),
+            ),
+            ApiError::Storage(m) => (StatusCode::INTERNAL_SERVER_ERROR, "storage", m.clone()),
         }
     }
 }
@@ -95,6 +105,7 @@ impl From<SimError> for ApiError {
             }
             SimError::Fixed(_)
             | SimError::Held { .. }
+            | SimError::Tracked { .. }
             | SimError::NotHeld(_)
             | SimError::NotPaused => ApiError::Conflict(e.to_string()),
             SimError::Invalid(m) => ApiError::Invalid(m),

@@ -7,6 +7,8 @@
 //! - [`api`], [`auth`], [`errors`], [`state`]: the HTTP API, its token, its errors, `/api/state`.
 //! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`.
 //! - [`metrics`], [`web`]: `/metrics` and the viewer's files; [`health`]: `pourlab health`.
+//! - [`tracker`]: the ISOTRAK II driver, its calibration and `/api/tracker`.
+//! - [`record`]: recorded sessions (`--record`) and their replay (`pourlab replay`).
 
 pub mod api;
 pub mod app;
@@ -17,10 +19,12 @@ pub mod errors;
 pub mod health;
 pub mod metrics;
 pub mod path;
+pub mod record;
 pub mod scene_json;
 pub mod scenes;
 pub mod sim;
 pub mod state;
+pub mod tracker;
 pub mod web;
 pub mod wire;
 pub mod ws;
@@ -52,6 +56,7 @@ pub async fn run(
         );
     }
     let control = match server.state.token() {
+        _ if server.state.read_only => "none (a replay, read-only)".to_string(),
         Some(token) => format!("http://{addr}/?token={token}"),
         None => format!("http://{addr}/ (no auth)"),
     };

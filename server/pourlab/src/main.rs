@@ -1,4 +1,4 @@
-//! `pourlab`: parse the command line, set up logging, run until Ctrl-C or SIGTERM.
+//! `pourlab`: parse the command line, set up logging, serve (or replay) until Ctrl-C or SIGTERM.
 
 use clap::Parser;
 use pourlab::cli::{Cli, Command};
@@ -24,14 +24,16 @@ fn main() -> anyhow::Result<()> {
             println!("healthy");
             Ok(())
         }
-        Command::Serve(args) => {
-            let config = args.into_config()?;
-            let runtime = tokio::runtime::Builder::new_multi_thread()
-                .enable_all()
-                .build()?;
-            runtime.block_on(pourlab::run(config, shutdown_signal()))
-        }
+        Command::Serve(args) => serve(args.into_config()?),
+        Command::Replay(args) => serve(args.into_config()?),
     }
+}
+
+fn serve(config: pourlab::Config) -> anyhow::Result<()> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(pourlab::run(config, shutdown_signal()))
 }
 
 /// Ctrl-C or SIGTERM, whichever comes first.

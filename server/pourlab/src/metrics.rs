@@ -26,6 +26,12 @@ pub struct Metrics {
     /// Sockets closed for breaking a limit (clients, message size, rate, too slow).
     pub clients_refused_total: AtomicU64,
     pub inputs_refused_busy_total: AtomicU64,
+    /// Tracker samples applied by the sim thread, and their delay from the driver's read.
+    pub tracker_samples_applied_total: AtomicU64,
+    pub tracker_latency_nanos_total: AtomicU64,
+    pub tracker_latency_nanos_max: AtomicU64,
+    /// Tracker samples for a container the scene does not have (or that is fixed).
+    pub tracker_samples_unbound_total: AtomicU64,
 }
 
 pub fn set_f64(cell: &AtomicU64, v: f64) {
@@ -129,6 +135,30 @@ impl Metrics {
             "counter",
             "Inputs refused because the sim input queue was full.",
             c(&self.inputs_refused_busy_total),
+        );
+        line(
+            "pourlab_tracker_samples_applied_total",
+            "counter",
+            "Tracker samples applied to the world.",
+            c(&self.tracker_samples_applied_total),
+        );
+        line(
+            "pourlab_tracker_latency_seconds_total",
+            "counter",
+            "Summed delay from the driver's read to the sim thread applying the sample.",
+            c(&self.tracker_latency_nanos_total) * 1e-9,
+        );
+        line(
+            "pourlab_tracker_latency_seconds_max",
+            "gauge",
+            "Longest delay from the driver's read to the sim thread applying a sample.",
+            c(&self.tracker_latency_nanos_max) * 1e-9,
+        );
+        line(
+            "pourlab_tracker_samples_unbound_total",
+            "counter",
+            "Tracker samples for a container the scene lacks or cannot move.",
+            c(&self.tracker_samples_unbound_total),
         );
         out
     }

@@ -1,7 +1,9 @@
 //! The simulation thread: the only owner of the `World`. It steps at a fixed rate with a
 //! bounded catch-up, drains a bounded input channel (`SimInput`) before each step, applies
-//! keyframe paths and controller grabs, and publishes frames (encoded once) through a
-//! latest-wins `watch` plus a short log for clients that fell a few frames behind.
+//! keyframe paths, controller grabs and tracker following (smoothed every step), and
+//! publishes frames (encoded once) through a latest-wins `watch` plus a short log for clients
+//! that fell a few frames behind. It hands every input it applies to the recorder, or, in a
+//! replay, applies recorded inputs at the steps they were recorded at.
 //! Must not: block on clients or do IO; every reply is a non-blocking oneshot send.
 
 use std::collections::VecDeque;
@@ -16,8 +18,11 @@ use tokio::sync::{oneshot, watch};
 
 use crate::metrics::{Metrics, set_f64};
 use crate::path::{MAX_KEYFRAMES, Path};
+use crate::record::{Entry, Input, PoseRec, Recorder};
 use crate::scene_json::SceneJson;
 use crate::state::{self, StateJson};
+use crate::tracker::calibration::RawPose;
+use crate::tracker::smooth::Smoother;
 use crate::wire::{Frame, FrameEncoder, HelloBody, NO_HOLDER};
 
 /// Inputs waiting for the sim thread; beyond this, requests are answered "busy".
@@ -91,6 +96,19 @@ pub enum SimInput {
     State {
         reply: Reply<StateJson>,
     },
+    /// A calibrated tracker sample for the container bound to `station` (`container: None`:
+    /// the first movable one). It takes the container from any holder and follows it.
+    Tracker {
+        station: u8,
+        container: Option<String>,
+        raw: RawPose,
+        target: Pose,
+        received: Instant,
+    },
+    /// The tracker stopped streaming: containers following `station` stay where they are.
+    TrackerLost {
+        station: u8,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +117,7 @@ pub enum SimError {
     UnknownSource(String),
     Fixed(String),
     Held { container: String, by: u16 },
+    Tracked { container: String, station: u8 },
     NotHeld(String),
     NotPaused,
     Invalid(String),
@@ -115,6 +134,10 @@ impl std::fmt::Display for SimError {
             SimError::Held { container, by } => {
                 write!(f, "container {container:?} is held by controller {by}")
             }
+            SimError::Tracked { container, station } => write!(
+                f,
+                "container {container:?} follows tracker station {station} while it streams"
+            ),
             SimError::NotHeld(id) => write!(f, "grab container {id:?} first"),
             SimError::NotPaused => write!(f, "pause the simulation before stepping it"),
             SimError::Invalid(m) => f.write_str(m),
@@ -151,6 +174,16 @@ pub struct SceneInfo {
 pub struct SimConfig {
     pub rate: u32,
     pub stream_rate: u32,
+    /// Time constant of the tracker pose smoothing (s).
+    pub smoothing_s: f64,
+}
+
+/// Where inputs come from and go to.
+pub enum Session {
+    /// Inputs from the API, sockets and tracker; recorded if there is a recorder.
+    Live(Option<Recorder>),
+    /// A recording's entries, applied at their steps; the world pauses at `end`.
+    Replay(Vec<Entry>),
 }
 
 impl SimConfig {
@@ -230,6 +263,7 @@ pub fn start(
     scene: Arc<SceneJson>,
     config: SimConfig,
     metrics: Arc<Metrics>,
+    session: Session,
 ) -> std::io::Result<(SimThread, SimHandle)> {
     let (tx, rx) = sync_channel(INPUT_QUEUE);
     let mut encoder = FrameEncoder::default();
@@ -245,9 +279,16 @@ pub fn start(
     let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
     let want_full = Arc::new(AtomicBool::new(false));
     let stop = Arc::new(AtomicBool::new(false));
+    let (recorder, replay) = match session {
+        Session::Live(recorder) => (recorder, None),
+        Session::Replay(entries) => (None, Some(VecDeque::from(entries))),
+    };
     let sim = Sim {
         paths: vec![None; count],
         holds: vec![None; count],
+        follows: vec![None; count],
+        recorder,
+        replay,
         world,
         scene,
         generation: 1,
@@ -268,6 +309,14 @@ pub fn start(
             nanos: 0,
         },
     };
+    if let Some(r) = &sim.recorder {
+        // Generation 0: the world the start builds is generation 1.
+        let start = Input::Start {
+            scene: Box::new(sim.scene.as_ref().clone()),
+            smoothing_s: config.smoothing_s,
+        };
+        r.record(0, 0, start);
+    }
     let thread = {
         let stop = stop.clone();
         std::thread::Builder::new()
@@ -291,6 +340,13 @@ struct Hold {
     last_heard: Instant,
 }
 
+/// A container following a tracker station.
+#[derive(Clone, Copy)]
+struct Follow {
+    station: u8,
+    smoother: Smoother,
+}
+
 /// Steps and step time over the current second, for the gauges.
 struct Window {
     start: Instant,
@@ -305,6 +361,10 @@ struct Sim {
     paused: bool,
     paths: Vec<Option<Path>>,
     holds: Vec<Option<Hold>>,
+    follows: Vec<Option<Follow>>,
+    recorder: Option<Recorder>,
+    /// In a replay: the entries not applied yet.
+    replay: Option<VecDeque<Entry>>,
     encoder: FrameEncoder,
     seq: u64,
     frames_tx: watch::Sender<Arc<Frame>>,
@@ -340,6 +400,7 @@ impl Sim {
                 let run = behind.min(max_catch_up);
                 for _ in 0..run {
                     self.drain(rx);
+                    self.apply_recorded();
                     if self.paused {
                         break;
                     }
@@ -356,7 +417,9 @@ impl Sim {
                     done += dropped;
                 }
             }
-            self.expire_grabs(now);
+            if self.replay.is_none() {
+                self.expire_grabs(now);
+            }
             self.update_window(now);
             if now >= next_frame {
                 self.publish();
@@ -379,6 +442,14 @@ impl Sim {
                 Err(RecvTimeoutError::Disconnected) => break,
             }
         }
+        self.record(Input::End);
+    }
+
+    /// Hands an applied input to the recorder, stamped with the world's generation and step.
+    fn record(&self, input: Input) {
+        if let Some(r) = &self.recorder {
+            r.record(self.generation, self.world.step_count(), input);
+        }
     }
 
     fn drain(&mut self, rx: &Receiver<SimInput>) {
@@ -388,6 +459,12 @@ impl Sim {
     }
 
     fn step_once(&mut self) {
+        for (i, follow) in self.follows.iter_mut().enumerate() {
+            if let Some(f) = follow {
+                let applied = self.world.set_pose(i, f.smoother.advance());
+                debug_assert!(applied.is_ok(), "tracker pose refused: {applied:?}");
+            }
+        }
         let next_t = self.world.time() + self.world.dt();
         for (i, slot) in self.paths.iter_mut().enumerate() {
             if let Some(path) = slot {
@@ -461,16 +538,40 @@ impl Sim {
     }
 
     fn expire_grabs(&mut self, now: Instant) {
-        for hold in &mut self.holds {
-            if let Some(h) = hold
+        for i in 0..self.holds.len() {
+            if let Some(h) = self.holds[i]
                 && now - h.last_heard > GRAB_TIMEOUT
             {
                 tracing::info!(
                     slot = h.slot,
                     "grab lapsed after {GRAB_TIMEOUT:?} of silence"
                 );
-                *hold = None;
+                self.set_hold(i, None);
             }
+        }
+    }
+
+    /// Every change of holder goes through here, so that it is recorded.
+    fn set_hold(&mut self, i: usize, hold: Option<Hold>) {
+        let changed = self.holds[i].map(|h| h.slot) != hold.map(|h| h.slot);
+        self.holds[i] = hold;
+        if changed {
+            let container = self.world.containers()[i].id().to_string();
+            self.record(Input::Hold {
+                container,
+                slot: hold.map(|h| h.slot),
+            });
+        }
+    }
+
+    /// Refuses other inputs for a container the tracker is moving.
+    fn not_tracked(&self, i: usize) -> Result<(), SimError> {
+        match self.follows[i] {
+            Some(f) => Err(SimError::Tracked {
+                container: self.world.containers()[i].id().to_string(),
+                station: f.station,
+            }),
+            None => Ok(()),
         }
     }
 
@@ -527,7 +628,10 @@ impl Sim {
                 let _ = reply.send(self.set_path(&container, &keys));
             }
             SimInput::ClearPath { container, reply } => {
-                let r = self.container(&container).map(|i| self.paths[i] = None);
+                let r = self.container(&container).map(|i| {
+                    self.paths[i] = None;
+                    self.record(Input::ClearPath { container });
+                });
                 let _ = reply.send(r);
             }
             SimInput::SetSource {
@@ -560,7 +664,7 @@ impl Sim {
                     .container(&container)
                     .and_then(|i| match self.holds[i] {
                         Some(h) if h.slot == slot => {
-                            self.holds[i] = None;
+                            self.set_hold(i, None);
                             Ok(())
                         }
                         _ => Err(SimError::NotHeld(container.clone())),
@@ -568,9 +672,9 @@ impl Sim {
                 let _ = reply.send(r);
             }
             SimInput::Disconnect { slot } => {
-                for h in &mut self.holds {
-                    if h.is_some_and(|h| h.slot == slot) {
-                        *h = None;
+                for i in 0..self.holds.len() {
+                    if self.holds[i].is_some_and(|h| h.slot == slot) {
+                        self.set_hold(i, None);
                     }
                 }
             }
@@ -591,29 +695,7 @@ impl Sim {
                 scene,
                 reply,
             } => {
-                let count = world.containers().len();
-                self.world = *world;
-                self.scene = scene;
-                self.generation += 1;
-                self.paths = vec![None; count];
-                self.holds = vec![None; count];
-                self.encoder.force_full();
-                let info = SceneInfo {
-                    generation: self.generation,
-                    hello: HelloBody::new(
-                        &self.world,
-                        self.scene.clone(),
-                        self.config.rate,
-                        self.config.stream_rate,
-                    ),
-                    scene: self.scene.clone(),
-                };
-                self.scene_tx.send_replace(Arc::new(info));
-                tracing::info!(
-                    generation = self.generation,
-                    containers = count,
-                    "new world"
-                );
+                self.replace(*world, scene);
                 let _ = reply.send(Ok(self.status()));
             }
             SimInput::State { reply } => {
@@ -632,11 +714,222 @@ impl Sim {
                 };
                 let _ = reply.send(Ok(state::snapshot(&self.world, extra)));
             }
+            SimInput::Tracker {
+                station,
+                container,
+                raw,
+                target,
+                received,
+            } => self.tracker_sample(station, container.as_deref(), raw, target, received),
+            SimInput::TrackerLost { station } => {
+                for i in 0..self.follows.len() {
+                    if self.follows[i].is_some_and(|f| f.station == station) {
+                        self.unfollow(i);
+                    }
+                }
+            }
+        }
+    }
+
+    fn replace(&mut self, world: World, scene: Arc<SceneJson>) {
+        self.record(Input::Scene(Box::new(scene.as_ref().clone())));
+        let count = world.containers().len();
+        self.world = world;
+        self.scene = scene;
+        self.generation += 1;
+        self.paths = vec![None; count];
+        self.holds = vec![None; count];
+        self.follows = vec![None; count];
+        self.encoder.force_full();
+        let info = SceneInfo {
+            generation: self.generation,
+            hello: HelloBody::new(
+                &self.world,
+                self.scene.clone(),
+                self.config.rate,
+                self.config.stream_rate,
+            ),
+            scene: self.scene.clone(),
+        };
+        self.scene_tx.send_replace(Arc::new(info));
+        tracing::info!(
+            generation = self.generation,
+            containers = count,
+            "new world"
+        );
+    }
+
+    fn tracker_sample(
+        &mut self,
+        station: u8,
+        container: Option<&str>,
+        raw: RawPose,
+        target: Pose,
+        received: Instant,
+    ) {
+        let index = match container {
+            Some(id) => self.world.container_index(id),
+            None => self.world.containers().iter().position(|c| c.movable()),
+        };
+        let Some(i) = index.filter(|&i| self.world.containers()[i].movable()) else {
+            self.metrics
+                .tracker_samples_unbound_total
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        };
+        let latency = received.elapsed().as_nanos() as u64;
+        self.metrics
+            .tracker_samples_applied_total
+            .fetch_add(1, Ordering::Relaxed);
+        self.metrics
+            .tracker_latency_nanos_total
+            .fetch_add(latency, Ordering::Relaxed);
+        self.metrics
+            .tracker_latency_nanos_max
+            .fetch_max(latency, Ordering::Relaxed);
+        self.follow(i, station, target);
+        self.record(Input::Tracker {
+            container: self.world.containers()[i].id().to_string(),
+            station,
+            raw: PoseRec::from(Pose::new(raw.position, raw.orientation)),
+            target: target.into(),
+        });
+    }
+
+    /// The tracker takes container `i` (from a holder or a path) and heads for `target`.
+    fn follow(&mut self, i: usize, station: u8, target: Pose) {
+        if let Some(h) = self.holds[i] {
+            tracing::info!(
+                slot = h.slot,
+                station,
+                "the tracker takes the container from a controller"
+            );
+            self.set_hold(i, None);
+        }
+        self.paths[i] = None;
+        match &mut self.follows[i] {
+            Some(f) => {
+                f.station = station;
+                f.smoother.set_target(target);
+            }
+            None => {
+                tracing::info!(
+                    container = self.world.containers()[i].id(),
+                    station,
+                    "following the tracker"
+                );
+                let from = self.world.containers()[i].pose();
+                let smoother =
+                    Smoother::new(from, target, self.config.smoothing_s, self.world.dt());
+                self.follows[i] = Some(Follow { station, smoother });
+            }
+        }
+    }
+
+    fn unfollow(&mut self, i: usize) {
+        self.follows[i] = None;
+        let container = self.world.containers()[i].id().to_string();
+        tracing::info!(container, "the tracker let go: the container stays");
+        self.record(Input::TrackerLost { container });
+    }
+
+    /// In a replay: applies the entries recorded at this (generation, step); pauses at the end.
+    fn apply_recorded(&mut self) {
+        let Some(queue) = self.replay.as_mut() else {
+            return;
+        };
+        let now = (self.generation, self.world.step_count());
+        let mut due = Vec::new();
+        while queue.front().is_some_and(|e| (e.generation, e.step) <= now) {
+            due.extend(queue.pop_front());
+        }
+        for entry in due {
+            self.apply_entry(entry.input);
+        }
+    }
+
+    fn apply_entry(&mut self, input: Input) {
+        let index = |sim: &Sim, id: &str| sim.world.container_index(id);
+        match input {
+            Input::Scene(scene) => {
+                let world = scene
+                    .to_scene()
+                    .and_then(|s| World::new(&s).map_err(|e| e.to_string()));
+                match world {
+                    Ok(world) => self.replace(world, Arc::new(*scene)),
+                    Err(e) => tracing::error!("the recording's scene does not build: {e}"),
+                }
+            }
+            Input::Pose {
+                container, pose, ..
+            } => {
+                if let Some(i) = index(self, &container) {
+                    let _ = self.world.set_pose(i, pose.to_pose());
+                    self.paths[i] = None;
+                }
+            }
+            Input::Path { container, keys } => {
+                if let Some(i) = index(self, &container) {
+                    let keys: Vec<_> = keys.into_iter().map(|(t, p)| (t, p.to_pose())).collect();
+                    let from = self.world.containers()[i].pose();
+                    self.paths[i] = Some(Path::new(self.world.time(), from, &keys));
+                }
+            }
+            Input::ClearPath { container } => {
+                if let Some(i) = index(self, &container) {
+                    self.paths[i] = None;
+                }
+            }
+            Input::Source {
+                source,
+                on,
+                rate_ml_per_s,
+            } => {
+                if let Some(i) = self.world.source_index(&source) {
+                    let _ = self.world.set_source(i, on, rate_ml_per_s);
+                }
+            }
+            Input::Hold { container, slot } => {
+                if let Some(i) = index(self, &container) {
+                    self.holds[i] = slot.map(|slot| Hold {
+                        slot,
+                        last_heard: Instant::now(),
+                    });
+                    if slot.is_some() {
+                        self.paths[i] = None;
+                    }
+                }
+            }
+            Input::Tracker {
+                container,
+                station,
+                target,
+                ..
+            } => {
+                if let Some(i) = index(self, &container) {
+                    self.follow(i, station, target.to_pose());
+                }
+            }
+            Input::TrackerLost { container } => {
+                if let Some(i) = index(self, &container) {
+                    self.follows[i] = None;
+                }
+            }
+            // Only ever the first line, which `record::load` has taken.
+            Input::Start { .. } => {}
+            Input::End => {
+                self.paused = true;
+                tracing::info!(
+                    step = self.world.step_count(),
+                    "the replay has ended: paused"
+                );
+            }
         }
     }
 
     fn set_pose(&mut self, id: &str, pose: Pose, slot: Option<u16>) -> Result<(), SimError> {
         let i = self.movable(id)?;
+        self.not_tracked(i)?;
         match (self.holds[i], slot) {
             (Some(h), Some(s)) if h.slot == s => self.touch(s),
             (Some(h), _) => {
@@ -655,11 +948,17 @@ impl Sim {
             .set_pose(i, pose)
             .map_err(|e| SimError::Invalid(e.to_string()))?;
         self.paths[i] = None;
+        self.record(Input::Pose {
+            container: id.to_string(),
+            pose: pose.into(),
+            by: slot.map_or_else(|| "api".to_string(), |s| format!("ws:{s}")),
+        });
         Ok(())
     }
 
     fn set_path(&mut self, id: &str, keys: &[(f64, Pose)]) -> Result<PathTimes, SimError> {
         let i = self.movable(id)?;
+        self.not_tracked(i)?;
         if let Some(h) = self.holds[i] {
             return Err(SimError::Held {
                 container: id.to_string(),
@@ -678,6 +977,10 @@ impl Sim {
             end_time: path.end_time(),
         };
         self.paths[i] = Some(path);
+        self.record(Input::Path {
+            container: id.to_string(),
+            keys: keys.iter().map(|&(t, p)| (t, p.into())).collect(),
+        });
         Ok(times)
     }
 
@@ -695,21 +998,31 @@ impl Sim {
         let (on, rate) = (on.unwrap_or(s.is_on()), rate.unwrap_or(s.rate_ml_per_s()));
         self.world
             .set_source(i, on, rate)
-            .map_err(|e| SimError::Invalid(e.to_string()))
+            .map_err(|e| SimError::Invalid(e.to_string()))?;
+        self.record(Input::Source {
+            source: id.to_string(),
+            on,
+            rate_ml_per_s: rate,
+        });
+        Ok(())
     }
 
     fn grab(&mut self, id: &str, slot: u16) -> Result<(), SimError> {
         let i = self.movable(id)?;
+        self.not_tracked(i)?;
         match self.holds[i] {
             Some(h) if h.slot != slot => Err(SimError::Held {
                 container: id.to_string(),
                 by: h.slot,
             }),
             _ => {
-                self.holds[i] = Some(Hold {
-                    slot,
-                    last_heard: Instant::now(),
-                });
+                self.set_hold(
+                    i,
+                    Some(Hold {
+                        slot,
+                        last_heard: Instant::now(),
+                    }),
+                );
                 self.paths[i] = None;
                 Ok(())
             }

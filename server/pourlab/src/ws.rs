@@ -44,6 +44,8 @@ pub async fn ws_upgrade(
     upgrade: WebSocketUpgrade,
 ) -> Result<Response, ApiError> {
     let controller = match (state.token(), query.token) {
+        // A replay has no controllers: everyone watches.
+        _ if state.read_only => false,
         (None, _) => true,
         (Some(_), None) => false,
         (Some(expected), Some(given)) if token_matches(expected, &given) => true,

@@ -18,6 +18,11 @@ fn server() -> Server {
         web_dir: "/nonexistent".into(),
         data_dir: "/nonexistent".into(),
         limits: Limits::default(),
+        calibration_file: "/nonexistent/calibration.json".into(),
+        tracker: None,
+        smoothing_s: 0.04,
+        record: None,
+        replay: None,
     };
     Server::start(&config).unwrap()
 }
@@ -47,6 +52,8 @@ async fn call(
 const ROUTES: &[(&str, &str)] = &[
     ("get", "/api/scene"),
     ("put", "/api/scene"),
+    ("get", "/api/scenes"),
+    ("get", "/api/scenes/{name}"),
     ("get", "/api/state"),
     ("put", "/api/containers/{id}/pose"),
     ("post", "/api/containers/{id}/path"),
@@ -60,6 +67,10 @@ const ROUTES: &[(&str, &str)] = &[
     ("get", "/metrics"),
     ("get", "/api/openapi.json"),
     ("get", "/ws"),
+    ("get", "/api/tracker"),
+    ("get", "/api/tracker/calibration"),
+    ("put", "/api/tracker/calibration"),
+    ("post", "/api/tracker/calibration/capture"),
 ];
 
 #[tokio::test]
@@ -98,6 +109,8 @@ async fn the_openapi_document_lists_every_route_and_schema() {
         "SourceBody",
         "ErrorBody",
         "SimStatus",
+        "TrackerJson",
+        "CalibrationJson",
     ] {
         assert!(schemas.contains_key(name), "schema {name} missing");
     }
@@ -109,7 +122,7 @@ async fn the_openapi_document_lists_every_route_and_schema() {
 async fn every_documented_route_is_routed() {
     let server = server();
     for (method, path) in ROUTES {
-        let uri = path.replace(
+        let uri = path.replace("{name}", "thesis").replace(
             "{id}",
             if path.contains("sources") {
                 "tap"

@@ -1,0 +1,288 @@
+//! Recorded sessions: every input that changed the world, as JSON lines, each with the world
+//! (generation, step) it was applied before and the wall time. The sim thread hands entries
+//! to a writer thread through an unbounded channel, so recording never blocks a step; the
+//! file is flushed whenever the channel runs dry. `load` reads a recording back for
+//! `pourlab replay`. Owns the file format; the sim thread decides what to record and replays it.
+//!
+//! The first line is `start` (the scene and the settings a replay must share, generation 0);
+//! the last, written at shutdown, is `end`.
+//! A replay applies each entry when its (gen, step) comes round, so it repeats the world step
+//! for step (numbers are written and read back exactly: serde_json's `float_roundtrip`).
+
+use std::io::{BufRead, BufWriter, Write};
+use std::path::Path;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use glam::{DQuat, DVec3};
+use liquid::Pose;
+use serde::{Deserialize, Serialize};
+
+use crate::scene_json::SceneJson;
+
+/// One line of a recording.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Entry {
+    /// The scene generation the input was applied in (0 for the starting scene).
+    pub generation: u64,
+    /// The world's step count when it was applied: it acts from step `step + 1`.
+    pub step: u64,
+    /// Milliseconds since recording started (informative; replays go by steps).
+    pub ms: f64,
+    pub input: Input,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Input {
+    /// The first line: the starting scene and the tracker smoothing in use.
+    Start {
+        scene: Box<SceneJson>,
+        smoothing_s: f64,
+    },
+    /// A new world: `PUT /api/scene` or a reset.
+    Scene(Box<SceneJson>),
+    /// A pose from the API (`by: "api"`) or a controller (`by: "ws:SLOT"`).
+    Pose {
+        container: String,
+        pose: PoseRec,
+        by: String,
+    },
+    Path {
+        container: String,
+        keys: Vec<(f64, PoseRec)>,
+    },
+    ClearPath {
+        container: String,
+    },
+    /// A tap's state after the change.
+    Source {
+        source: String,
+        on: bool,
+        rate_ml_per_s: f64,
+    },
+    /// Who holds a container now (`null`: nobody).
+    Hold {
+        container: String,
+        slot: Option<u16>,
+    },
+    /// A tracker sample: the receiver's pose in the source frame and the calibrated target.
+    Tracker {
+        container: String,
+        station: u8,
+        raw: PoseRec,
+        target: PoseRec,
+    },
+    /// The tracker stopped: the container stays where it is.
+    TrackerLost {
+        container: String,
+    },
+    /// The recording ends here (the server stopped).
+    End,
+}
+
+/// A pose as numbers: position (m) and quaternion `[x, y, z, w]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseRec {
+    pub position: [f64; 3],
+    pub orientation: [f64; 4],
+}
+
+impl From<Pose> for PoseRec {
+    fn from(p: Pose) -> PoseRec {
+        PoseRec {
+            position: p.position.to_array(),
+            orientation: p.orientation.to_array(),
+        }
+    }
+}
+
+impl PoseRec {
+    pub fn to_pose(self) -> Pose {
+        Pose::new(
+            DVec3::from_array(self.position),
+            DQuat::from_array(self.orientation),
+        )
+    }
+}
+
+/// The sim thread's end: stamps and queues entries.
+pub struct Recorder {
+    tx: Sender<Entry>,
+    start: Instant,
+}
+
+impl Recorder {
+    pub fn record(&self, generation: u64, step: u64, input: Input) {
+        let entry = Entry {
+            generation,
+            step,
+            ms: self.start.elapsed().as_secs_f64() * 1e3,
+            input,
+        };
+        // The writer only goes away after a write error, which it has logged already.
+        let _ = self.tx.send(entry);
+    }
+}
+
+/// The writer thread; `finish` waits for it once the `Recorder` is dropped.
+pub struct RecorderThread(JoinHandle<()>);
+
+impl RecorderThread {
+    pub fn finish(self) {
+        if self.0.join().is_err() {
+            tracing::error!("the recording thread panicked");
+        }
+    }
+}
+
+/// Creates (or truncates) `path` and starts writing to it.
+pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
+    let file = std::fs::File::create(path)
+        .with_context(|| format!("cannot create the recording {}", path.display()))?;
+    let (tx, rx) = channel();
+    let shown = path.display().to_string();
+    let thread = std::thread::Builder::new()
+        .name("record".into())
+        .spawn(move || {
+            if let Err(e) = write(&rx, BufWriter::new(file)) {
+                tracing::error!(file = %shown, "recording stopped: {e}");
+            }
+        })
+        .context("starting the recording thread")?;
+    Ok((
+        Recorder {
+            tx,
+            start: Instant::now(),
+        },
+        RecorderThread(thread),
+    ))
+}
+
+fn write(rx: &Receiver<Entry>, mut out: impl Write) -> std::io::Result<()> {
+    while let Ok(entry) = rx.recv() {
+        serde_json::to_writer(&mut out, &entry)?;
+        out.write_all(b"\n")?;
+        for entry in rx.try_iter() {
+            serde_json::to_writer(&mut out, &entry)?;
+            out.write_all(b"\n")?;
+        }
+        out.flush()?;
+    }
+    out.flush()
+}
+
+/// A recording read back: its start and the entries after it.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    pub scene: SceneJson,
+    pub smoothing_s: f64,
+    pub entries: Vec<Entry>,
+}
+
+/// Reads a recording; errors name the line.
+pub fn load(path: &Path) -> anyhow::Result<Recording> {
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot open the recording {}", path.display()))?;
+    let mut entries = Vec::new();
+    for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line.with_context(|| format!("{}: line {}", path.display(), n + 1))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let entry: Entry = crate::scene_json::from_json(line.as_bytes())
+            .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), n + 1))?;
+        entries.push(entry);
+    }
+    let mut entries = entries.into_iter();
+    let (scene, smoothing_s) = match entries.next() {
+        Some(Entry {
+            generation: 0,
+            input: Input::Start { scene, smoothing_s },
+            ..
+        }) if smoothing_s.is_finite() && smoothing_s >= 0.0 => (*scene, smoothing_s),
+        _ => bail!(
+            "{}: a recording starts with its `start` line (generation 0)",
+            path.display()
+        ),
+    };
+    let entries: Vec<Entry> = entries.collect();
+    if let Some(w) = entries
+        .windows(2)
+        .position(|w| (w[1].generation, w[1].step) < (w[0].generation, w[0].step))
+    {
+        bail!(
+            "{}: line {}: entries must not go back in (generation, step)",
+            path.display(),
+            w + 3
+        );
+    }
+    Ok(Recording {
+        scene,
+        smoothing_s,
+        entries,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_round_trip_exactly_and_bad_files_name_the_line() {
+        let dir = std::env::temp_dir();
+        let path = dir.join(format!("pourlab-record-{}.jsonl", std::process::id()));
+        let (scene, _) = crate::scenes::load("thesis").unwrap();
+        let awkward = Pose::new(
+            DVec3::new(0.1 + 0.2, 1.0 / 3.0, -2.0f64.sqrt()),
+            DQuat::from_rotation_x(0.7),
+        );
+        let (rec, thread) = start(&path).unwrap();
+        rec.record(
+            0,
+            0,
+            Input::Start {
+                scene: Box::new(scene.clone()),
+                smoothing_s: 0.04,
+            },
+        );
+        rec.record(
+            1,
+            17,
+            Input::Pose {
+                container: "cup".into(),
+                pose: awkward.into(),
+                by: "api".into(),
+            },
+        );
+        rec.record(1, 20, Input::End);
+        drop(rec);
+        thread.finish();
+        let back = load(&path).unwrap();
+        assert_eq!(back.entries.len(), 2);
+        let Input::Pose { pose, .. } = &back.entries[0].input else {
+            panic!("{:?}", back.entries[0])
+        };
+        assert_eq!(pose.to_pose(), awkward, "bit for bit");
+        assert_eq!(back.entries[1].input, Input::End);
+
+        std::fs::write(
+            &path,
+            "{\"generation\": 0, \"step\": 0, \"ms\": 0, \"input\": \"end\"}\n",
+        )
+        .unwrap();
+        assert!(
+            load(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("starts with its `start`")
+        );
+        std::fs::write(&path, "not json\n").unwrap();
+        assert!(load(&path).unwrap_err().to_string().contains("line 1"));
+        std::fs::remove_file(&path).unwrap();
+    }
+}
