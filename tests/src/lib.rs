@@ -4,7 +4,9 @@
 //!
 //! The binary is built with `cargo build -p pourlab` (same profile as the tests) the first
 //! time a test asks for it: cargo gives no `CARGO_BIN_EXE_` for another package's binary.
+//! The tracker's emulator (`isotrak-emu`) is built and started the same way ([`emulator`]).
 
+pub mod emulator;
 pub mod http;
 pub mod wire;
 
@@ -18,25 +20,29 @@ use std::time::{Duration, Instant};
 /// The `pourlab` executable, built once per test binary.
 pub fn binary() -> PathBuf {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT
-        .get_or_init(|| {
-            // target/<profile>/deps/<test> → target/<profile>/pourlab
-            let exe = std::env::current_exe().expect("test executable path");
-            let profile_dir = exe
-                .parent()
-                .and_then(|d| d.parent())
-                .expect("target/<profile>");
-            let release = profile_dir.file_name().is_some_and(|n| n == "release");
-            let mut cargo = Command::new(env!("CARGO"));
-            cargo.args(["build", "-q", "-p", "pourlab", "--bin", "pourlab"]);
-            if release {
-                cargo.arg("--release");
-            }
-            let status = cargo.status().expect("running cargo build");
-            assert!(status.success(), "cargo build -p pourlab failed");
-            profile_dir.join("pourlab")
-        })
-        .clone()
+    BUILT.get_or_init(|| built("pourlab", "pourlab")).clone()
+}
+
+/// Builds `bin` of `package` in this test's profile and returns its path.
+pub fn built(package: &str, bin: &str) -> PathBuf {
+    // target/<profile>/deps/<test> → target/<profile>/<bin>
+    let exe = std::env::current_exe().expect("test executable path");
+    let profile_dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>");
+    let release = profile_dir.file_name().is_some_and(|n| n == "release");
+    let mut cargo = Command::new(env!("CARGO"));
+    cargo.args(["build", "-q", "-p", package, "--bin", bin]);
+    if release {
+        cargo.arg("--release");
+    }
+    let status = cargo.status().expect("running cargo build");
+    assert!(
+        status.success(),
+        "cargo build -p {package} --bin {bin} failed"
+    );
+    profile_dir.join(bin)
 }
 
 /// A running server, killed on drop if the test did not stop it.
@@ -51,9 +57,15 @@ pub struct Pourlab {
 impl Pourlab {
     /// `pourlab serve --bind 127.0.0.1:0 ARGS...`; waits for the start-up line.
     pub fn start(args: &[&str]) -> Pourlab {
+        Pourlab::start_command("serve", args)
+    }
+
+    /// `pourlab COMMAND --bind 127.0.0.1:0 ARGS...` for a command that serves (`serve`,
+    /// `replay`); waits for the start-up line.
+    pub fn start_command(subcommand: &str, args: &[&str]) -> Pourlab {
         let mut command = Command::new(binary());
         command
-            .args(["serve", "--bind", "127.0.0.1:0"])
+            .args([subcommand, "--bind", "127.0.0.1:0"])
             // No viewer unless the test gives one: the built-in page is what tests expect.
             .args(if args.contains(&"--web") {
                 &[][..]

@@ -1,0 +1,438 @@
+//! The tracker end to end: the real `isotrak-emu` on a real pseudo-terminal drives the cup of
+//! a running `pourlab serve --tracker`; the port vanishes and comes back; the calibration is
+//! set, captured, saved and loaded; a recorded session replays to the same world.
+
+use std::future::Future;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use pourlab_e2e::Pourlab;
+use pourlab_e2e::emulator::Emulator;
+use serde_json::{Value, json};
+
+/// A directory for one test's files, removed at the end.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let dir = std::env::temp_dir().join(format!("pourlab-e2e-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    }
+
+    fn path(&self, file: &str) -> PathBuf {
+        self.0.join(file)
+    }
+
+    fn str(&self) -> &str {
+        self.0.to_str().unwrap()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Polls `probe` until it gives `Some`, or fails after `secs` naming `what`.
+async fn eventually<T, F: Future<Output = Option<T>>>(
+    what: &str,
+    secs: u64,
+    mut probe: impl FnMut() -> F,
+) -> T {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    loop {
+        if let Some(v) = probe().await {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+async fn tracker(server: &Pourlab) -> Value {
+    let r = server.get("/api/tracker").await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    r.json()
+}
+
+async fn cup(server: &Pourlab) -> Value {
+    let state = server.state().await;
+    state["containers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "cup")
+        .expect("a cup")
+        .clone()
+}
+
+fn position(c: &Value) -> [f64; 3] {
+    let p = c["pose"]["position"].as_array().unwrap();
+    [0, 1, 2].map(|i| p[i].as_f64().unwrap())
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The thesis scene with its tap off and 300 mL already in the cup.
+fn filled_thesis(dir: &TempDir) -> PathBuf {
+    let mut scene: Value =
+        serde_json::from_str(include_str!("../../server/pourlab/scenes/thesis.json")).unwrap();
+    scene["sources"][0]["on"] = json!(false);
+    scene["containers"][1]["volume_ml"] = json!(300);
+    let path = dir.path("scene.json");
+    std::fs::write(&path, scene.to_string()).unwrap();
+    path
+}
+
+fn serve_tracked(emu: &Emulator, dir: &TempDir, scene: &str, extra: &[&str]) -> Pourlab {
+    let mut args = vec![
+        "--scene",
+        scene,
+        "--tracker",
+        emu.link(),
+        "--tracker-station",
+        "1=cup",
+        "--data",
+        dir.str(),
+    ];
+    args.extend_from_slice(extra);
+    Pourlab::start(&args)
+}
+
+async fn streaming(server: &Pourlab) -> Value {
+    eventually("the tracker to stream", 20, || async {
+        let t = tracker(server).await;
+        (t["state"] == "streaming" && t["counts"]["applied"].as_u64() > Some(0)).then_some(t)
+    })
+    .await
+}
+
+/// The scripted pour lifts the cup, carries it, tilts it: the cup follows, pours (its volume
+/// falls), refuses other movers while the tracker streams; the port vanishes: the server keeps
+/// running, says so, the cup stays and the API may move it; the port comes back: the tracker
+/// takes the cup back.
+#[tokio::test]
+async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
+    let dir = TempDir::new("pour");
+    let scene = filled_thesis(&dir);
+    let mut emu = Emulator::start(&["--rate", "60", "--motion", "pour"]);
+    let server = serve_tracked(&emu, &dir, scene.to_str().unwrap(), &[]);
+    let t = streaming(&server).await;
+    assert_eq!(t["enabled"], true);
+    assert_eq!(t["bindings"], json!([{"station": 1, "container": "cup"}]));
+    eventually("the rate to be measured", 5, || async {
+        (tracker(&server).await["rate_hz"].as_f64()? > 30.0).then_some(())
+    })
+    .await;
+    assert!(t["latency_us"]["mean"].as_f64().unwrap() > 0.0, "{t}");
+    assert_eq!(t["last_samples"][0]["station"], 1);
+
+    // The pour lifts the cup 15 cm above its rest, then tilts it 110°.
+    eventually("the cup to be lifted", 15, || async {
+        (position(&cup(&server).await)[1] > 0.10).then_some(())
+    })
+    .await;
+    let r = server
+        .send(
+            "PUT",
+            "/api/containers/cup/pose",
+            Some(r#"{"position": [0, 0.3, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 409, "the tracker holds the cup: {}", r.body);
+    assert!(r.body.contains("tracker"), "{}", r.body);
+    let poured = eventually("the cup to pour", 15, || async {
+        let c = cup(&server).await;
+        (c["volume_ml"].as_f64().unwrap() < 250.0).then_some(c)
+    })
+    .await;
+    assert!(poured["volume_ml"].as_f64().unwrap() >= 0.0);
+    let state = server.state().await;
+    assert_eq!(state["ledger"]["balanced"], true);
+
+    emu.fault("vanish 3");
+    let lost = eventually("the server to see the port gone", 10, || async {
+        let t = tracker(&server).await;
+        (t["state"] == "error" || t["state"] == "disconnected").then_some(t)
+    })
+    .await;
+    assert!(
+        lost["state"] == "disconnected" || lost["reason"].is_string(),
+        "{lost}"
+    );
+    // Without the tracker the cup stays where it was (once the bridge, polling every 20 ms,
+    // has told the world)...
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let before = position(&cup(&server).await);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(position(&cup(&server).await), before, "the cup stays");
+    // ...and the API may move it.
+    let r = server
+        .send(
+            "PUT",
+            "/api/containers/cup/pose",
+            Some(r#"{"position": [0, 0.3, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204, "{}", r.body);
+    assert_eq!(position(&cup(&server).await), [0.0, 0.3, 0.0]);
+
+    // The port comes back: streaming again, and the cup follows the tracker once more.
+    let back = streaming(&server).await;
+    assert!(
+        back["counts"]["reconnects"].as_u64().unwrap() >= 1,
+        "{back}"
+    );
+    eventually("the cup to follow again", 10, || async {
+        let t = tracker(&server).await;
+        let target: Vec<f64> = t["last_samples"][0]["world"]["position"]
+            .as_array()?
+            .iter()
+            .filter_map(Value::as_f64)
+            .collect();
+        let now = position(&cup(&server).await);
+        (distance(now, [0.0, 0.3, 0.0]) > 0.05
+            && distance(now, [target[0], target[1], target[2]]) < 0.05)
+            .then_some(())
+    })
+    .await;
+    assert_eq!(server.get("/healthz").await.status, 200);
+}
+
+fn calibration_file_json(dir: &TempDir) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.path("calibration.json")).unwrap()).unwrap()
+}
+
+/// `PUT` validates and saves (token needed); bad input changes nothing; the capture makes a
+/// tilted receiver's cup upright at the given place; the file is loaded at the next start.
+#[tokio::test]
+async fn calibration_round_trip_capture_and_bad_input() {
+    let dir = TempDir::new("calibration");
+    // A receiver held still, tilted 30° about the source's X axis.
+    let poses = dir.path("tilted.txt");
+    let (s, c) = (15f64.to_radians().sin(), 15f64.to_radians().cos());
+    std::fs::write(&poses, format!("0 0.30 -0.10 0.05 {c} {s} 0 0\n")).unwrap();
+    let mut emu = Emulator::start(&["--rate", "60", "--poses", poses.to_str().unwrap()]);
+    let scene = filled_thesis(&dir);
+    let scene = scene.to_str().unwrap();
+    let server = serve_tracked(&emu, &dir, scene, &[]);
+
+    let default = server.get("/api/tracker/calibration").await.json();
+    assert_eq!(default["scale"], 1.0);
+    assert_eq!(default["container_axis"], "-z");
+
+    let good = json!({"rotation": [0, 0, 0, 2], "offset": [0.1, 0.2, 0.3], "scale": 2.0,
+        "container_axis": "y"});
+    let r = server
+        .send_anonymous("PUT", "/api/tracker/calibration", Some(&good.to_string()))
+        .await;
+    assert_eq!(r.status, 401);
+    let r = server
+        .send("PUT", "/api/tracker/calibration", Some(&good.to_string()))
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let set = r.json();
+    assert_eq!(set["rotation"], json!([0.0, 0.0, 0.0, 1.0]), "normalised");
+    assert_eq!(server.get("/api/tracker/calibration").await.json(), set);
+    assert_eq!(calibration_file_json(&dir), set, "saved");
+
+    let bad: &[(&str, u16, &str)] = &[
+        ("{\"rotation\": [0, 0, 0", 400, "malformed_json"),
+        (
+            r#"{"rotation": [0, 0, 0, 1e999], "offset": [0, 0, 0], "scale": 1, "container_axis": "y"}"#,
+            400,
+            "malformed_json",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 0], "offset": [0, 0, 0], "scale": 1, "container_axis": "y"}"#,
+            422,
+            "rotation",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": 0, "container_axis": "y"}"#,
+            422,
+            "scale",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": -2, "container_axis": "y"}"#,
+            422,
+            "scale",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0], "scale": 1, "container_axis": "y"}"#,
+            422,
+            "offset",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": 1, "container_axis": "w"}"#,
+            422,
+            "container_axis",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": 1, "container_axis": "y", "extra": 1}"#,
+            422,
+            "extra",
+        ),
+        (
+            r#"{"offset": [0, 0, 0], "scale": 1, "container_axis": "y"}"#,
+            422,
+            "rotation",
+        ),
+    ];
+    for (body, status, mention) in bad {
+        let r = server
+            .send("PUT", "/api/tracker/calibration", Some(body))
+            .await;
+        assert_eq!(r.status, *status, "{body}: {}", r.body);
+        assert!(r.body.contains(mention), "{body}: {}", r.body);
+    }
+    assert_eq!(server.get("/api/tracker/calibration").await.json(), set);
+    assert_eq!(calibration_file_json(&dir), set, "bad input wrote nothing");
+    let r = server
+        .send(
+            "POST",
+            "/api/tracker/calibration/capture",
+            Some(r#"{"station": 3}"#),
+        )
+        .await;
+    assert_eq!(r.status, 422, "{}", r.body);
+
+    // Back to the default, then capture: the tilted cup becomes upright at [0, 0.2, 0].
+    let r = server
+        .send(
+            "PUT",
+            "/api/tracker/calibration",
+            Some(&default.to_string()),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    streaming(&server).await;
+    let up = |c: &Value| {
+        // The container's +Y in the world: the quaternion's rotated Y axis (y component).
+        let q: Vec<f64> = c["pose"]["orientation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let (x, z) = (q[0], q[2]);
+        1.0 - 2.0 * (x * x + z * z)
+    };
+    eventually("the cup to tilt with the receiver", 5, || async {
+        (up(&cup(&server).await) < 0.9).then_some(())
+    })
+    .await;
+    let r = server
+        .send(
+            "POST",
+            "/api/tracker/calibration/capture",
+            Some(r#"{"position": [0, 0.2, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let captured = r.json();
+    assert_eq!(calibration_file_json(&dir), captured);
+    eventually("the cup upright at the target", 5, || async {
+        let c = cup(&server).await;
+        (distance(position(&c), [0.0, 0.2, 0.0]) < 1e-3 && up(&c) > 0.9999).then_some(())
+    })
+    .await;
+
+    // The next start loads the saved file.
+    drop(server);
+    let server = serve_tracked(&emu, &dir, scene, &[]);
+    assert_eq!(
+        server.get("/api/tracker/calibration").await.json(),
+        captured
+    );
+    // A capture with an empty body takes the bound container's place.
+    streaming(&server).await;
+    let r = server
+        .send("POST", "/api/tracker/calibration/capture", None)
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    emu.fault("garbage 50");
+    assert_eq!(server.get("/healthz").await.status, 200);
+}
+
+/// Without `--tracker`: `/api/tracker` says so, the capture has nothing to capture from.
+#[tokio::test]
+async fn without_a_tracker_the_api_says_so() {
+    let dir = TempDir::new("none");
+    let server = Pourlab::start(&["--data", dir.str()]);
+    assert_eq!(tracker(&server).await, json!({"enabled": false}));
+    let r = server
+        .send("POST", "/api/tracker/calibration/capture", None)
+        .await;
+    assert_eq!(r.status, 409, "{}", r.body);
+    assert_eq!(
+        server.get("/api/tracker/calibration").await.status,
+        200,
+        "the calibration can be prepared before a tracker is attached"
+    );
+}
+
+fn without_wall_clock(mut state: Value) -> Value {
+    // Steps dropped by the fixed-rate loop depend on the machine, not on the inputs.
+    state["report"]["steps_dropped"] = Value::Null;
+    state
+}
+
+/// A session driven by the tracker, a tap change and a pose is recorded; `pourlab replay`
+/// of the recording reaches the same world at the same step, bit for bit, and refuses control.
+#[tokio::test]
+async fn a_recorded_session_replays_to_the_same_world() {
+    let dir = TempDir::new("record");
+    let recording = dir.path("session.jsonl");
+    let emu = Emulator::start(&["--rate", "60", "--motion", "pour"]);
+    let server = serve_tracked(
+        &emu,
+        &dir,
+        "thesis",
+        &["--record", recording.to_str().unwrap()],
+    );
+    streaming(&server).await;
+    let r = server
+        .send("PUT", "/api/sources/tap", Some(r#"{"rate_ml_per_s": 120}"#))
+        .await;
+    assert_eq!(r.status, 204);
+    let r = server
+        .send(
+            "POST",
+            "/api/containers/cup/path",
+            Some(r#"{"keyframes": [{"t": 0.5, "position": [0, 0.3, 0]}]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 409, "the tracker has the cup: {}", r.body);
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let r = server.send("POST", "/api/sim/pause", None).await;
+    assert_eq!(r.status, 200);
+    let recorded = server.state().await;
+    assert!(recorded["ledger"]["emitted_ml"].as_f64().unwrap() > 50.0);
+    let status = server.terminate(Duration::from_secs(10));
+    assert_eq!(status.and_then(|s| s.code()), Some(0));
+    drop(emu);
+
+    let lines = std::fs::read_to_string(&recording).unwrap();
+    assert!(lines.lines().next().unwrap().contains("\"start\""));
+    assert!(lines.lines().last().unwrap().contains("\"end\""));
+    let samples = lines.lines().filter(|l| l.contains("\"tracker\"")).count();
+    assert!(samples > 30, "{samples} tracker samples recorded");
+
+    let replay = Pourlab::start_command("replay", &[recording.to_str().unwrap()]);
+    let replayed = eventually("the replay to reach the end", 30, || async {
+        let s = replay.state().await;
+        (s["paused"] == true).then_some(s)
+    })
+    .await;
+    assert_eq!(replayed["step"], recorded["step"]);
+    assert_eq!(without_wall_clock(replayed), without_wall_clock(recorded));
+    let r = replay.send_anonymous("POST", "/api/sim/resume", None).await;
+    assert_eq!(r.status, 403, "{}", r.body);
+    assert_eq!(r.error_kind(), "read_only");
+}
