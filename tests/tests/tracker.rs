@@ -6,8 +6,8 @@ use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use pourlab_e2e::Pourlab;
 use pourlab_e2e::emulator::Emulator;
+use pourlab_e2e::{Pourlab, run_binary};
 use serde_json::{Value, json};
 
 /// A directory for one test's files, removed at the end.
@@ -383,8 +383,9 @@ fn without_wall_clock(mut state: Value) -> Value {
     state
 }
 
-/// A session driven by the tracker, a tap change and a pose is recorded; `pourlab replay`
-/// of the recording reaches the same world at the same step, bit for bit, and refuses control.
+/// A session driven by the tracker, with a tap change and a reset, is recorded; `pourlab
+/// replay` of the recording reaches the same world at the same step, bit for bit, and
+/// refuses control.
 #[tokio::test]
 async fn a_recorded_session_replays_to_the_same_world() {
     let dir = TempDir::new("record");
@@ -409,10 +410,18 @@ async fn a_recorded_session_replays_to_the_same_world() {
         )
         .await;
     assert_eq!(r.status, 409, "the tracker has the cup: {}", r.body);
-    tokio::time::sleep(Duration::from_secs(3)).await;
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let r = server.send("POST", "/api/sim/reset", None).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let r = server
+        .send("PUT", "/api/sources/tap", Some(r#"{"rate_ml_per_s": 90}"#))
+        .await;
+    assert_eq!(r.status, 204);
+    tokio::time::sleep(Duration::from_millis(2500)).await;
     let r = server.send("POST", "/api/sim/pause", None).await;
     assert_eq!(r.status, 200);
     let recorded = server.state().await;
+    assert_eq!(recorded["generation"], 2);
     assert!(recorded["ledger"]["emitted_ml"].as_f64().unwrap() > 50.0);
     let status = server.terminate(Duration::from_secs(10));
     assert_eq!(status.and_then(|s| s.code()), Some(0));
@@ -435,4 +444,89 @@ async fn a_recorded_session_replays_to_the_same_world() {
     let r = replay.send_anonymous("POST", "/api/sim/resume", None).await;
     assert_eq!(r.status, 403, "{}", r.body);
     assert_eq!(r.error_kind(), "read_only");
+}
+
+/// The tracker's flags are documented, wrong ones refused with the reason, and the
+/// environment works as compose uses it: a port in `POURLAB_TRACKER` attaches the tracker,
+/// an empty one means none.
+#[tokio::test]
+async fn flags_and_environment() {
+    let (code, help, _) = run_binary(&["serve", "--help"]);
+    assert_eq!(code, Some(0));
+    for flag in [
+        "--tracker ",
+        "--tracker-baud",
+        "--tracker-format",
+        "--tracker-station",
+        "--tracker-smoothing-ms",
+        "--calibration",
+        "--record",
+        "POURLAB_TRACKER=",
+        "POURLAB_TRACKER_BAUD",
+    ] {
+        assert!(help.contains(flag), "{flag} in {help}");
+    }
+    let (code, help, _) = run_binary(&["replay", "--help"]);
+    assert_eq!(code, Some(0), "{help}");
+    let refused: &[(&[&str], &str)] = &[
+        (
+            &["serve", "--tracker-station", "3=cup"],
+            "station must be 1 or 2",
+        ),
+        (&["serve", "--tracker-format", "hex"], "hex"),
+        (&["serve", "--tracker-baud", "0"], "--tracker-baud"),
+        (
+            &["serve", "--tracker-smoothing-ms=-1"],
+            "--tracker-smoothing-ms",
+        ),
+        (
+            &["serve", "--tracker-smoothing-ms", "NaN"],
+            "--tracker-smoothing-ms",
+        ),
+        (
+            &["replay", "/nonexistent/session.jsonl"],
+            "cannot open the recording",
+        ),
+    ];
+    for (args, mention) in refused {
+        let (code, _, err) = run_binary(args);
+        assert_ne!(code, Some(0), "{args:?}");
+        assert!(err.contains(mention), "{args:?}: {err}");
+    }
+    let dir = TempDir::new("flags");
+    let bad = dir.path("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"generation\": 0, \"step\": 0, \"ms\": 0, \"input\": \"end\"}\n",
+    )
+    .unwrap();
+    let (code, _, err) = run_binary(&["replay", bad.to_str().unwrap()]);
+    assert_ne!(code, Some(0));
+    assert!(err.contains("starts with its `start` line"), "{err}");
+
+    let emu = Emulator::start(&["--rate", "60", "--motion", "still"]);
+    let with_env = |port: &str| {
+        let mut command = std::process::Command::new(pourlab_e2e::binary());
+        command
+            .args([
+                "serve",
+                "--bind",
+                "127.0.0.1:0",
+                "--web",
+                "/nonexistent-web-dir",
+            ])
+            .args(["--data", dir.str()])
+            .env_remove("POURLAB_TOKEN")
+            .env("POURLAB_TRACKER", port)
+            .env("POURLAB_TRACKER_BAUD", "115200")
+            .env("POURLAB_TRACKER_STATION", "")
+            .env("POURLAB_RECORD", "");
+        Pourlab::launch(command)
+    };
+    let server = with_env(emu.link());
+    let t = streaming(&server).await;
+    assert_eq!(t["bindings"], json!([{"station": 1, "container": null}]));
+    drop(server);
+    let server = with_env("");
+    assert_eq!(tracker(&server).await, json!({"enabled": false}));
 }

@@ -82,24 +82,19 @@ pub struct ServeArgs {
     #[arg(long, value_enum, default_value_t = TrackerFormat::Ascii, env = "POURLAB_TRACKER_FORMAT")]
     pub tracker_format: TrackerFormat,
     /// Which container a receiver moves, `STATION=CONTAINER` (repeat, or comma-separated);
-    /// a bare station moves the scene's first movable container.
-    #[arg(
-        long,
-        default_value = "1",
-        env = "POURLAB_TRACKER_STATION",
-        value_delimiter = ','
-    )]
-    pub tracker_station: Vec<Binding>,
+    /// a bare station moves the scene's first movable container. Default (or empty): 1.
+    #[arg(long, env = "POURLAB_TRACKER_STATION", value_delimiter = ',')]
+    pub tracker_station: Vec<String>,
     /// Time constant of the tracker pose smoothing in ms (0: none).
     #[arg(long, default_value_t = DEFAULT_TAU_S * 1e3, env = "POURLAB_TRACKER_SMOOTHING_MS")]
     pub tracker_smoothing_ms: f64,
     /// The tracker's calibration file; default `<data>/calibration.json`.
     #[arg(long, env = "POURLAB_CALIBRATION")]
-    pub calibration: Option<PathBuf>,
+    pub calibration: Option<String>,
     /// Write every input (tracker samples, poses, paths, taps, grabs, scenes) to FILE as JSON
     /// lines, for `pourlab replay`; empty: no recording.
     #[arg(long, env = "POURLAB_RECORD")]
-    pub record: Option<PathBuf>,
+    pub record: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -129,9 +124,10 @@ pub struct ReplayArgs {
     pub max_clients: usize,
 }
 
-/// An empty value (as compose passes for an unset variable) means "not set".
-fn non_empty<T: AsRef<std::ffi::OsStr>>(v: Option<T>) -> Option<T> {
-    v.filter(|v| !v.as_ref().is_empty())
+/// An empty value (as compose passes for an unset variable) means "not set"; such settings
+/// are strings because clap refuses an empty path.
+fn non_empty(v: Option<String>) -> Option<String> {
+    v.filter(|v| !v.trim().is_empty())
 }
 
 #[derive(Debug, Args)]
@@ -160,6 +156,19 @@ impl ServeArgs {
         if !(ms.is_finite() && (0.0..=10_000.0).contains(&ms)) {
             anyhow::bail!("--tracker-smoothing-ms must be 0 to 10000 (got {ms})");
         }
+        let mut bindings = self
+            .tracker_station
+            .iter()
+            .filter(|s| !s.trim().is_empty())
+            .map(|s| s.parse::<Binding>())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| anyhow::anyhow!("--tracker-station: {e}"))?;
+        if bindings.is_empty() {
+            bindings.push(Binding {
+                station: 1,
+                container: None,
+            });
+        }
         let tracker = non_empty(self.tracker).map(|port| TrackerConfig {
             port,
             baud: self.tracker_baud,
@@ -167,10 +176,10 @@ impl ServeArgs {
                 TrackerFormat::Ascii => isotrak::codec::Format::Ascii,
                 TrackerFormat::Binary => isotrak::codec::Format::Binary,
             },
-            bindings: self.tracker_station,
+            bindings,
         });
-        let calibration_file =
-            non_empty(self.calibration).unwrap_or_else(|| self.data.join("calibration.json"));
+        let calibration_file = non_empty(self.calibration)
+            .map_or_else(|| self.data.join("calibration.json"), PathBuf::from);
         Ok(Config {
             bind: self.bind,
             scene,
@@ -186,7 +195,7 @@ impl ServeArgs {
             calibration_file,
             tracker,
             smoothing_s: ms / 1e3,
-            record: non_empty(self.record),
+            record: non_empty(self.record).map(PathBuf::from),
             replay: None,
         })
     }

@@ -26,12 +26,78 @@ pub struct Metrics {
     /// Sockets closed for breaking a limit (clients, message size, rate, too slow).
     pub clients_refused_total: AtomicU64,
     pub inputs_refused_busy_total: AtomicU64,
-    /// Tracker samples applied by the sim thread, and their delay from the driver's read.
+    /// Tracker samples applied by the sim thread.
     pub tracker_samples_applied_total: AtomicU64,
-    pub tracker_latency_nanos_total: AtomicU64,
-    pub tracker_latency_nanos_max: AtomicU64,
+    /// From the driver's read of a record to the first world step that moves towards it.
+    pub tracker_latency: Histogram,
     /// Tracker samples for a container the scene does not have (or that is fixed).
     pub tracker_samples_unbound_total: AtomicU64,
+}
+
+/// Upper bounds (s) of the latency histogram's buckets; one more bucket takes the rest.
+pub const LATENCY_BUCKETS_S: [f64; 12] = [
+    50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3, 20e-3, 50e-3, 100e-3, 1.0,
+];
+
+/// A Prometheus histogram of durations, bumped with atomics only.
+#[derive(Debug, Default)]
+pub struct Histogram {
+    buckets: [AtomicU64; LATENCY_BUCKETS_S.len() + 1],
+    count: AtomicU64,
+    sum_nanos: AtomicU64,
+    max_nanos: AtomicU64,
+}
+
+impl Histogram {
+    pub fn observe(&self, d: std::time::Duration) {
+        let s = d.as_secs_f64();
+        let i = LATENCY_BUCKETS_S
+            .iter()
+            .position(|&b| s <= b)
+            .unwrap_or(LATENCY_BUCKETS_S.len());
+        self.buckets[i].fetch_add(1, Relaxed);
+        let nanos = d.as_nanos() as u64;
+        self.count.fetch_add(1, Relaxed);
+        self.sum_nanos.fetch_add(nanos, Relaxed);
+        self.max_nanos.fetch_max(nanos, Relaxed);
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count.load(Relaxed)
+    }
+
+    /// Mean and longest, in seconds (0 before the first observation).
+    pub fn mean_and_max_s(&self) -> (f64, f64) {
+        let n = self.count();
+        let mean = if n > 0 {
+            self.sum_nanos.load(Relaxed) as f64 * 1e-9 / n as f64
+        } else {
+            0.0
+        };
+        (mean, self.max_nanos.load(Relaxed) as f64 * 1e-9)
+    }
+
+    fn render(&self, out: &mut String, name: &str, help: &str) {
+        let _ = writeln!(out, "# HELP {name} {help}\n# TYPE {name} histogram");
+        let mut cumulative = 0;
+        for (i, b) in self.buckets.iter().enumerate() {
+            cumulative += b.load(Relaxed);
+            match LATENCY_BUCKETS_S.get(i) {
+                Some(le) => {
+                    let _ = writeln!(out, "{name}_bucket{{le=\"{le}\"}} {cumulative}");
+                }
+                None => {
+                    let _ = writeln!(out, "{name}_bucket{{le=\"+Inf\"}} {cumulative}");
+                }
+            }
+        }
+        let _ = writeln!(
+            out,
+            "{name}_sum {}\n{name}_count {}",
+            self.sum_nanos.load(Relaxed) as f64 * 1e-9,
+            self.count()
+        );
+    }
 }
 
 pub fn set_f64(cell: &AtomicU64, v: f64) {
@@ -143,23 +209,43 @@ impl Metrics {
             c(&self.tracker_samples_applied_total),
         );
         line(
-            "pourlab_tracker_latency_seconds_total",
-            "counter",
-            "Summed delay from the driver's read to the sim thread applying the sample.",
-            c(&self.tracker_latency_nanos_total) * 1e-9,
-        );
-        line(
-            "pourlab_tracker_latency_seconds_max",
-            "gauge",
-            "Longest delay from the driver's read to the sim thread applying a sample.",
-            c(&self.tracker_latency_nanos_max) * 1e-9,
-        );
-        line(
             "pourlab_tracker_samples_unbound_total",
             "counter",
             "Tracker samples for a container the scene lacks or cannot move.",
             c(&self.tracker_samples_unbound_total),
         );
+        self.tracker_latency.render(
+            &mut out,
+            "pourlab_tracker_latency_seconds",
+            "From the driver's read of a tracker record to the first world step moving to it.",
+        );
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn the_latency_histogram_counts_cumulatively() {
+        let h = Histogram::default();
+        for us in [30, 70, 70, 900, 5_000_000] {
+            h.observe(Duration::from_micros(us));
+        }
+        let mut out = String::new();
+        h.render(&mut out, "x", "help");
+        assert!(out.contains("x_bucket{le=\"0.00005\"} 1\n"), "{out}");
+        assert!(out.contains("x_bucket{le=\"0.0001\"} 3\n"), "{out}");
+        assert!(out.contains("x_bucket{le=\"0.001\"} 4\n"), "{out}");
+        assert!(out.contains("x_bucket{le=\"1\"} 4\n"), "{out}");
+        assert!(out.contains("x_bucket{le=\"+Inf\"} 5\n"), "{out}");
+        assert!(out.contains("x_count 5\n"), "{out}");
+        let (mean, max) = h.mean_and_max_s();
+        assert!(
+            (max - 5.0).abs() < 1e-9 && (mean - 1.000_214).abs() < 1e-6,
+            "{mean} {max}"
+        );
     }
 }

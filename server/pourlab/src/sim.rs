@@ -345,6 +345,8 @@ struct Hold {
 struct Follow {
     station: u8,
     smoother: Smoother,
+    /// When the driver read the newest sample, until a step has used it (live only).
+    received: Option<Instant>,
 }
 
 /// Steps and step time over the current second, for the gauges.
@@ -463,6 +465,9 @@ impl Sim {
             if let Some(f) = follow {
                 let applied = self.world.set_pose(i, f.smoother.advance());
                 debug_assert!(applied.is_ok(), "tracker pose refused: {applied:?}");
+                if let Some(t) = f.received.take() {
+                    self.metrics.tracker_latency.observe(t.elapsed());
+                }
             }
         }
         let next_t = self.world.time() + self.world.dt();
@@ -777,17 +782,10 @@ impl Sim {
                 .fetch_add(1, Ordering::Relaxed);
             return;
         };
-        let latency = received.elapsed().as_nanos() as u64;
         self.metrics
             .tracker_samples_applied_total
             .fetch_add(1, Ordering::Relaxed);
-        self.metrics
-            .tracker_latency_nanos_total
-            .fetch_add(latency, Ordering::Relaxed);
-        self.metrics
-            .tracker_latency_nanos_max
-            .fetch_max(latency, Ordering::Relaxed);
-        self.follow(i, station, target);
+        self.follow(i, station, target, Some(received));
         self.record(Input::Tracker {
             container: self.world.containers()[i].id().to_string(),
             station,
@@ -797,7 +795,7 @@ impl Sim {
     }
 
     /// The tracker takes container `i` (from a holder or a path) and heads for `target`.
-    fn follow(&mut self, i: usize, station: u8, target: Pose) {
+    fn follow(&mut self, i: usize, station: u8, target: Pose, received: Option<Instant>) {
         if let Some(h) = self.holds[i] {
             tracing::info!(
                 slot = h.slot,
@@ -811,6 +809,7 @@ impl Sim {
             Some(f) => {
                 f.station = station;
                 f.smoother.set_target(target);
+                f.received = received;
             }
             None => {
                 tracing::info!(
@@ -821,7 +820,11 @@ impl Sim {
                 let from = self.world.containers()[i].pose();
                 let smoother =
                     Smoother::new(from, target, self.config.smoothing_s, self.world.dt());
-                self.follows[i] = Some(Follow { station, smoother });
+                self.follows[i] = Some(Follow {
+                    station,
+                    smoother,
+                    received,
+                });
             }
         }
     }
@@ -907,7 +910,7 @@ impl Sim {
                 ..
             } => {
                 if let Some(i) = index(self, &container) {
-                    self.follow(i, station, target.to_pose());
+                    self.follow(i, station, target.to_pose(), None);
                 }
             }
             Input::TrackerLost { container } => {

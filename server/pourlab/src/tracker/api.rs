@@ -44,7 +44,7 @@ pub struct TrackerDetail {
     /// Records per second over the last second.
     pub rate_hz: f64,
     pub counts: CountsJson,
-    /// Delay from the driver's read of a record to the sim thread applying it.
+    /// From the driver's read of a record to the first world step moving towards it.
     pub latency_us: LatencyJson,
     pub bindings: Vec<BindingJson>,
     /// The last sample of each station that sent one.
@@ -72,6 +72,8 @@ pub struct CountsJson {
 pub struct LatencyJson {
     pub mean: f64,
     pub max: f64,
+    /// Samples measured: the newest sample before each step (`/metrics` has the histogram).
+    pub steps_measured: u64,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -109,7 +111,7 @@ fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
     };
     let m = &state.metrics;
     let applied = m.tracker_samples_applied_total.load(Relaxed);
-    let total_ns = m.tracker_latency_nanos_total.load(Relaxed);
+    let (mean_s, max_s) = m.tracker_latency.mean_and_max_s();
     let now = Instant::now();
     let last_samples = (1..=2u8)
         .filter_map(|station| {
@@ -138,12 +140,9 @@ fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
             unbound: m.tracker_samples_unbound_total.load(Relaxed),
         },
         latency_us: LatencyJson {
-            mean: if applied > 0 {
-                total_ns as f64 / applied as f64 / 1e3
-            } else {
-                0.0
-            },
-            max: m.tracker_latency_nanos_max.load(Relaxed) as f64 / 1e3,
+            mean: mean_s * 1e6,
+            max: max_s * 1e6,
+            steps_measured: m.tracker_latency.count(),
         },
         bindings: view
             .bindings
