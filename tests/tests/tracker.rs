@@ -6,6 +6,8 @@ use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use futures_util::StreamExt;
+use pourlab_e2e::client::{self, hello, send};
 use pourlab_e2e::emulator::Emulator;
 use pourlab_e2e::{Pourlab, run_binary};
 use serde_json::{Value, json};
@@ -180,9 +182,35 @@ async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
         )
         .await;
     assert_eq!(r.status, 204, "{}", r.body);
-    assert_eq!(position(&cup(&server).await), [0.0, 0.3, 0.0]);
+    // A pose is applied from the next step.
+    eventually("the API pose", 5, || async {
+        (position(&cup(&server).await) == [0.0, 0.3, 0.0]).then_some(())
+    })
+    .await;
+    // ...and so may a mouse: a controller grabs it and keeps moving it (which keeps its grab
+    // from lapsing), reading its frames as a viewer does.
+    let token = server.token.clone().unwrap();
+    let mut ws = client::connect(&server.ws_url(Some(&token))).await;
+    let slot = hello(&mut ws).await["slot"].as_u64().unwrap();
+    send(&mut ws, json!({"type": "grab", "container": "cup"})).await;
+    let mouse = tokio::spawn(async move {
+        let mut tick = tokio::time::interval(Duration::from_millis(300));
+        let pose = json!({"type": "pose", "container": "cup", "position": [0.0, 0.3, 0.05],
+            "orientation": [0, 0, 0, 1]});
+        loop {
+            tokio::select! {
+                _ = tick.tick() => send(&mut ws, pose.clone()).await,
+                m = ws.next() => if m.is_none() { break },
+            }
+        }
+    });
+    eventually("the mouse to hold the cup", 5, || async {
+        let c = cup(&server).await;
+        (c["holder"].as_u64() == Some(slot) && position(&c) == [0.0, 0.3, 0.05]).then_some(())
+    })
+    .await;
 
-    // The port comes back: streaming again, and the cup follows the tracker once more.
+    // The port comes back: streaming again, and the tracker takes the cup from the mouse.
     let back = streaming(&server).await;
     assert!(
         back["counts"]["reconnects"].as_u64().unwrap() >= 1,
@@ -195,12 +223,21 @@ async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
             .iter()
             .filter_map(Value::as_f64)
             .collect();
-        let now = position(&cup(&server).await);
-        (distance(now, [0.0, 0.3, 0.0]) > 0.05
+        let c = cup(&server).await;
+        let now = position(&c);
+        (c["holder"].is_null()
+            && distance(now, [0.0, 0.3, 0.05]) > 0.05
             && distance(now, [target[0], target[1], target[2]]) < 0.05)
             .then_some(())
     })
     .await;
+    assert!(
+        server
+            .log()
+            .contains("the tracker takes the container from a controller"),
+        "taken from the mouse, not lapsed"
+    );
+    mouse.abort();
     assert_eq!(server.get("/healthz").await.status, 200);
 }
 
@@ -411,12 +448,22 @@ async fn a_recorded_session_replays_to_the_same_world() {
         .await;
     assert_eq!(r.status, 409, "the tracker has the cup: {}", r.body);
     tokio::time::sleep(Duration::from_millis(1500)).await;
+    // A reset and a tap change while paused: the change lands at step 0 of the new world, and
+    // the replay must apply it there, before that world's first step.
+    assert_eq!(
+        server.send("POST", "/api/sim/pause", None).await.status,
+        200
+    );
     let r = server.send("POST", "/api/sim/reset", None).await;
     assert_eq!(r.status, 200, "{}", r.body);
     let r = server
         .send("PUT", "/api/sources/tap", Some(r#"{"rate_ml_per_s": 90}"#))
         .await;
     assert_eq!(r.status, 204);
+    assert_eq!(
+        server.send("POST", "/api/sim/resume", None).await.status,
+        200
+    );
     tokio::time::sleep(Duration::from_millis(2500)).await;
     let r = server.send("POST", "/api/sim/pause", None).await;
     assert_eq!(r.status, 200);

@@ -837,17 +837,20 @@ impl Sim {
     }
 
     /// In a replay: applies the entries recorded at this (generation, step); pauses at the end.
+    /// Due-ness is checked again after each entry: a recorded scene starts a new generation
+    /// whose step-0 entries must also go in before the next step.
     fn apply_recorded(&mut self) {
-        let Some(queue) = self.replay.as_mut() else {
-            return;
-        };
-        let now = (self.generation, self.world.step_count());
-        let mut due = Vec::new();
-        while queue.front().is_some_and(|e| (e.generation, e.step) <= now) {
-            due.extend(queue.pop_front());
-        }
-        for entry in due {
-            self.apply_entry(entry.input);
+        loop {
+            let now = (self.generation, self.world.step_count());
+            let Some(queue) = self.replay.as_mut() else {
+                return;
+            };
+            if queue.front().is_none_or(|e| (e.generation, e.step) > now) {
+                return;
+            }
+            if let Some(entry) = queue.pop_front() {
+                self.apply_entry(entry.input);
+            }
         }
     }
 
@@ -855,6 +858,8 @@ impl Sim {
         let index = |sim: &Sim, id: &str| sim.world.container_index(id);
         match input {
             Input::Scene(scene) => {
+                // Built here, on the sim thread: it must happen exactly at this step, and a
+                // replay's viewers only see the frames pause for the build.
                 let world = scene
                     .to_scene()
                     .and_then(|s| World::new(&s).map_err(|e| e.to_string()));
