@@ -494,8 +494,8 @@ async fn a_recorded_session_replays_to_the_same_world() {
 }
 
 /// The tracker's flags are documented, wrong ones refused with the reason, and the
-/// environment works as compose uses it: a port in `POURLAB_TRACKER` attaches the tracker,
-/// an empty one means none.
+/// environment works as compose uses it: a port in `POURLAB_TRACKER` attaches the tracker
+/// (here asking for binary records), an empty one means none.
 #[tokio::test]
 async fn flags_and_environment() {
     let (code, help, _) = run_binary(&["serve", "--help"]);
@@ -567,12 +567,24 @@ async fn flags_and_environment() {
             .env("POURLAB_TRACKER", port)
             .env("POURLAB_TRACKER_BAUD", "115200")
             .env("POURLAB_TRACKER_STATION", "")
+            .env("POURLAB_TRACKER_FORMAT", "binary")
             .env("POURLAB_RECORD", "");
         Pourlab::launch(command)
     };
     let server = with_env(emu.link());
     let t = streaming(&server).await;
     assert_eq!(t["bindings"], json!([{"station": 1, "container": null}]));
+    // Binary records of the resting cup land where ASCII ones do, and they are binary: the
+    // rest's y of -0.1 m is -1970 counts of 65.48 in / 32767 (within 7 µm), where ASCII's
+    // hundredths of an inch give -3.94 in (76 µm off).
+    eventually("the cup at rest on its place", 5, || async {
+        (distance(position(&cup(&server).await), [0.15, 0.0, 0.0]) < 1e-3).then_some(())
+    })
+    .await;
+    let raw_y = tracker(&server).await["last_samples"][0]["raw"]["position"][1]
+        .as_f64()
+        .unwrap();
+    assert!((raw_y + 0.1).abs() < 2e-5, "binary records: {raw_y}");
     drop(server);
     let server = with_env("");
     assert_eq!(tracker(&server).await, json!({"enabled": false}));
