@@ -18,6 +18,11 @@ fn server() -> Server {
         web_dir: "/nonexistent".into(),
         data_dir: "/nonexistent".into(),
         limits: Limits::default(),
+        calibration_file: "/nonexistent/calibration.json".into(),
+        tracker: None,
+        smoothing_s: 0.04,
+        record: None,
+        replay: None,
     };
     Server::start(&config).unwrap()
 }
@@ -62,6 +67,10 @@ const ROUTES: &[(&str, &str)] = &[
     ("get", "/metrics"),
     ("get", "/api/openapi.json"),
     ("get", "/ws"),
+    ("get", "/api/tracker"),
+    ("get", "/api/tracker/calibration"),
+    ("put", "/api/tracker/calibration"),
+    ("post", "/api/tracker/calibration/capture"),
 ];
 
 #[tokio::test]
@@ -104,6 +113,8 @@ async fn the_openapi_document_lists_every_route_and_schema() {
         "SourceBody",
         "ErrorBody",
         "SimStatus",
+        "TrackerJson",
+        "CalibrationJson",
     ] {
         assert!(schemas.contains_key(name), "schema {name} missing");
     }
