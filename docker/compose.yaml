@@ -18,6 +18,12 @@ services:
       # The tracker's serial device inside the container; empty runs without a tracker.
       POURLAB_TRACKER: ${POURLAB_TRACKER:-}
       POURLAB_TRACKER_BAUD: ${POURLAB_TRACKER_BAUD:-115200}
+      # ascii or binary records; station to container bindings such as 1=cup (default: station
+      # 1 drives the scene's first movable container).
+      POURLAB_TRACKER_FORMAT: ${POURLAB_TRACKER_FORMAT:-ascii}
+      POURLAB_TRACKER_STATION: ${POURLAB_TRACKER_STATION:-}
+      # A file under /data to record every input to, for `pourlab replay`; empty: none.
+      POURLAB_RECORD: ${POURLAB_RECORD:-}
       RUST_LOG: ${RUST_LOG:-info}
     ports:
       # Loopback only unless POURLAB_PUBLISH says otherwise (e.g. 0.0.0.0:8080 for a classroom).

@@ -1,6 +1,7 @@
 //! The binary run the way the Docker image runs it (docker/Dockerfile): every setting from
 //! `POURLAB_*` variables, the working directory in the data folder, `pourlab health` as the
-//! health check, and SIGTERM (what `docker stop` sends) for a clean exit.
+//! health check, the files it writes under the data folder, and SIGTERM (what `docker stop`
+//! sends) for a clean exit.
 
 use pourlab_e2e::{Pourlab, binary, run_binary};
 use std::path::PathBuf;
@@ -23,7 +24,9 @@ fn as_the_image_runs_it(data: &PathBuf, web: &PathBuf) -> Command {
         .current_dir(data)
         .env("POURLAB_BIND", "0.0.0.0:0")
         .env("POURLAB_WEB", web)
-        .env("POURLAB_DATA", data)
+        .env("POURLAB_DATA", data.join("state"))
+        // Relative, as a compose user would write it: the working directory is the data folder.
+        .env("POURLAB_RECORD", "session.jsonl")
         .env("POURLAB_TOKEN", "s3cret")
         .env("POURLAB_SCENE", "pour")
         .env("POURLAB_RATE", "500")
@@ -60,17 +63,35 @@ async fn settings_come_from_the_environment_and_sigterm_stops_it_cleanly() {
         .collect();
     let (_, pour) = pourlab::scenes::load("pour").unwrap();
     assert_eq!(ids.len(), pour.containers.len(), "{ids:?}");
-    let paused = server.send("POST", "/api/sim/pause", None).await;
+    let pose = r#"{"position": [0.05, 0.3, 0], "tilt_deg": {"theta": 10}}"#;
+    let posed = server
+        .send("PUT", "/api/containers/jug/pose", Some(pose))
+        .await;
     assert_eq!(
-        paused.status, 200,
+        posed.status, 204,
         "the token from POURLAB_TOKEN: {}",
-        paused.body
+        posed.body
     );
 
     let mut ws = pourlab_e2e::client::connect(&server.ws_url(None)).await;
     let hello = pourlab_e2e::client::hello(&mut ws).await;
     assert_eq!(hello["rate"], 500, "{hello}");
     assert_eq!(hello["stream_rate"], 25, "{hello}");
+
+    // The calibration is saved under POURLAB_DATA, created when first needed.
+    let calibration = r#"{"rotation": [0, 0, 0, 1], "offset": [0.1, 0.2, 0.3], "scale": 1, "container_axis": "z"}"#;
+    let put = server
+        .send("PUT", "/api/tracker/calibration", Some(calibration))
+        .await;
+    assert_eq!(put.status, 200, "{}", put.body);
+    let saved = std::fs::read_to_string(data.join("state").join("calibration.json"))
+        .expect("the calibration file under POURLAB_DATA");
+    let saved: serde_json::Value = serde_json::from_str(&saved).unwrap();
+    assert_eq!(
+        saved["offset"],
+        serde_json::json!([0.1, 0.2, 0.3]),
+        "{saved}"
+    );
 
     // The image's health check, with the image's POURLAB_BIND (0.0.0.0 means this machine).
     let port = server.base.rsplit(':').next().unwrap().to_string();
@@ -86,6 +107,26 @@ async fn settings_come_from_the_environment_and_sigterm_stops_it_cleanly() {
         .unwrap()
         .expect("pourlab exits within 5 s of SIGTERM");
     assert_eq!(status.code(), Some(0));
+    // The recording, in the working directory: the start, the pose it was sent, and the end
+    // that the clean stop wrote.
+    let recording = std::fs::read_to_string(data.join("session.jsonl")).expect("the recording");
+    let inputs: Vec<serde_json::Value> = recording
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    let kind = |v: &serde_json::Value| match &v["input"] {
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Object(o) => o.keys().next().cloned().unwrap_or_default(),
+        other => other.to_string(),
+    };
+    let kinds: Vec<String> = inputs.iter().map(kind).collect();
+    assert_eq!(
+        kinds.first().map(String::as_str),
+        Some("start"),
+        "{kinds:?}"
+    );
+    assert!(kinds.iter().any(|k| k == "pose"), "{kinds:?}");
+    assert_eq!(kinds.last().map(String::as_str), Some("end"), "{kinds:?}");
     std::fs::remove_dir_all(&data).unwrap();
     std::fs::remove_dir_all(&web).unwrap();
 }
