@@ -186,6 +186,16 @@ impl Drop for Pourlab {
     }
 }
 
+/// Container `id` of an `/api/state` answer.
+pub fn container<'a>(state: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    state["containers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no container {id} in {state}"))
+}
+
 /// Runs the binary with arguments and returns (exit code, stdout, stderr).
 pub fn run_binary(args: &[&str]) -> (Option<i32>, String, String) {
     let out = Command::new(binary())

@@ -1,16 +1,7 @@
 //! The HTTP API of the real binary: scenes, poses, paths, taps and the clock.
 
-use pourlab_e2e::Pourlab;
+use pourlab_e2e::{Pourlab, container};
 use serde_json::{Value, json};
-
-fn container<'a>(state: &'a Value, id: &str) -> &'a Value {
-    state["containers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["id"] == id)
-        .unwrap_or_else(|| panic!("no container {id} in {state}"))
-}
 
 fn position(state: &Value, id: &str) -> [f64; 3] {
     let p = &container(state, id)["pose"]["position"];

@@ -3,17 +3,8 @@
 //! region meshes and records.
 
 use pourlab_e2e::client::{self, frame, hello};
-use pourlab_e2e::{Pourlab, run_binary};
+use pourlab_e2e::{Pourlab, container, run_binary};
 use serde_json::{Value, json};
-
-fn container<'a>(state: &'a Value, id: &str) -> &'a Value {
-    state["containers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["id"] == id)
-        .unwrap_or_else(|| panic!("no container {id} in {state}"))
-}
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))

@@ -137,6 +137,28 @@ fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usi
     ]
 }
 
+/// `count` cups holding 100 mL each on a 20 cm grid, ten to a row, a 10 mL/s tap over the
+/// first.
+fn cup_grid(count: usize) -> Scene {
+    let containers = (0..count)
+        .map(|i| {
+            let (row, col) = ((i / 10) as f64, (i % 10) as f64);
+            let mut cup = small_cup(
+                &format!("cup{i}"),
+                DVec3::new(col * 0.2, 0.5, row * 0.2),
+                true,
+            );
+            cup.volume_ml = 100.0;
+            cup
+        })
+        .collect();
+    Scene {
+        containers,
+        sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
+        ..Scene::default()
+    }
+}
+
 fn thesis_scene() -> Scene {
     Scene {
         containers: vec![
@@ -274,24 +296,7 @@ fn main() {
     println!("| containers | steps/s | µs per step | µs per container-step |");
     println!("|---|---|---|---|");
     for count in [1usize, 10, 100] {
-        let containers = (0..count)
-            .map(|i| {
-                let (row, col) = ((i / 10) as f64, (i % 10) as f64);
-                let mut cup = small_cup(
-                    &format!("cup{i}"),
-                    DVec3::new(col * 0.2, 0.5, row * 0.2),
-                    true,
-                );
-                cup.volume_ml = 100.0;
-                cup
-            })
-            .collect();
-        let scene = Scene {
-            containers,
-            sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
-            ..Scene::default()
-        };
-        let (rate, _) = steps_per_second(&scene, 1_000, duration, Some(0));
+        let (rate, _) = steps_per_second(&cup_grid(count), 1_000, duration, Some(0));
         let micros = 1e6 / rate;
         println!(
             "| {count} | {rate:.0} | {micros:.2} | {:.3} |",
@@ -304,26 +309,10 @@ fn main() {
         "| scene | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
     );
     println!("|---|---|---|---|---|---|");
-    let grid = |count: usize| Scene {
-        containers: (0..count)
-            .map(|i| {
-                let (row, col) = ((i / 10) as f64, (i % 10) as f64);
-                let mut cup = small_cup(
-                    &format!("cup{i}"),
-                    DVec3::new(col * 0.2, 0.5, row * 0.2),
-                    true,
-                );
-                cup.volume_ml = 100.0;
-                cup
-            })
-            .collect(),
-        sources: vec![tap(DVec3::new(0.0, 0.9, 0.0), 10.0)],
-        ..Scene::default()
-    };
     for (name, scene, moving) in [
         ("thesis, movable cup tilting", thesis_scene(), Some(1)),
         ("thesis, both cups at rest", thesis_scene(), None),
-        ("100 cups, the first tilting", grid(100), Some(0)),
+        ("100 cups, the first tilting", cup_grid(100), Some(0)),
     ] {
         let [pairs, tested, containers, poses, levels] =
             work_per_step(&scene, 2_000, 2_000, moving);

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use liquid::{OutflowLaw, Shape, World};
+use liquid::{OutflowLaw, World};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -55,15 +55,7 @@ fn step_and_pose_input_do_not_allocate_after_warm_up() {
 
     // Concave containers (section 4) too, in the same test: the counter is global, so a
     // second test running in parallel would count this one's allocations.
-    let bottle = Shape::Bottle {
-        body_radius: 0.04,
-        body_height: 0.12,
-        shoulder_height: 0.03,
-        neck_radius: 0.012,
-        neck_height: 0.05,
-        segments: 24,
-    };
-    let mut spec = concave::spec("bottle", bottle, at, 300.0);
+    let mut spec = concave::spec("bottle", concave::wine_bottle(), at, 300.0);
     spec.gas_tight_walls = true;
     let flask = concave::spec("flask", concave::u_tube(), DVec3::new(-0.2, 0.5, 0.0), 20.0);
     let tap = tap("tap", DVec3::new(0.05, 0.9, 0.0), 60.0);

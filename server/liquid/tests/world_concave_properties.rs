@@ -173,15 +173,7 @@ proptest! {
 #[test]
 fn concave_worlds_are_deterministic() {
     let run_once = || {
-        let bottle = Shape::Bottle {
-            body_radius: 0.04,
-            body_height: 0.12,
-            shoulder_height: 0.03,
-            neck_radius: 0.012,
-            neck_height: 0.05,
-            segments: 24,
-        };
-        let mut w = world(bottle, 0.6, true, OutflowLaw::DEFAULT_WEIR);
+        let mut w = world(wine_bottle(), 0.6, true, OutflowLaw::DEFAULT_WEIR);
         let mut trace = Vec::new();
         for step in 0..3_000 {
             let theta = (step as f64 * 0.1).min(150.0);

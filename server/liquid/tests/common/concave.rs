@@ -29,6 +29,18 @@ pub fn u_tube() -> Shape {
     }
 }
 
+/// A 24-sided bottle: an 8 cm wide, 12 cm tall body, a 3 cm shoulder, a 5 cm neck 2.4 cm wide.
+pub fn wine_bottle() -> Shape {
+    Shape::Bottle {
+        body_radius: 0.04,
+        body_height: 0.12,
+        shoulder_height: 0.03,
+        neck_radius: 0.012,
+        neck_height: 0.05,
+        segments: 24,
+    }
+}
+
 /// Two 4 × 10 × 4 cm chambers joined at the top by a 2 cm long, 1 cm high tunnel.
 pub const CHAMBER: f64 = 0.04;
 pub const CHAMBER_HEIGHT: f64 = 0.1;
