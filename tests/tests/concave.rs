@@ -300,6 +300,12 @@ async fn bad_concave_shapes_are_refused_naming_the_field_and_leave_the_world_alo
     // The whole cavity given as the top box only: half the regions' volume.
     let top = box_mesh(0.05, 0.1);
     whole["containers"][6]["shape"]["regions"]["whole"] = top;
+    let mut whole_out_of_range = every_concave_shape();
+    let mut joined = box_mesh(0.0, 0.1);
+    joined["triangles"][5] = json!([0, 6, 8]);
+    whole_out_of_range["containers"][6]["shape"]["regions"]["whole"] = joined;
+    let mut huge = every_concave_shape();
+    huge["containers"][0]["shape"]["volumetric_flask"]["segments"] = json!(4_000_000_000u32);
     let mut too_many = every_concave_shape();
     too_many["containers"][5]["shape"]["box_tree"]["boxes"] = (0..65)
         .map(|i| {
@@ -325,6 +331,14 @@ async fn bad_concave_shapes_are_refused_naming_the_field_and_leave_the_world_alo
         (out_of_range, "containers[6].shape.regions.regions[0]: "),
         (cycle, "containers[6].shape.regions: "),
         (whole, "containers[6].shape.regions: "),
+        (
+            whole_out_of_range,
+            "containers[6].shape.regions: container \"stack\": shape: whole cavity: triangle 5 uses vertex 8 of 8",
+        ),
+        (
+            huge,
+            "containers[0].shape.volumetric_flask: container \"flask\": shape: volumetric flask: segments must be 3 to 1024 (got 4000000000)",
+        ),
         (
             too_many,
             "containers[5].shape.box_tree.boxes: at most 64 regions per container (got 65)",

@@ -159,3 +159,26 @@ fn a_flag_wins_over_its_variable() {
         "{err}"
     );
 }
+
+/// Compose always sets POURLAB_TOKEN (empty by default): `--no-auth` must still start, and a
+/// token with the newline of a pasted secret file must still match.
+#[tokio::test]
+async fn no_auth_wins_over_the_environment_and_tokens_are_trimmed() {
+    let mut command = Command::new(binary());
+    command
+        .args(["serve", "--bind", "127.0.0.1:0", "--no-auth"])
+        .env("POURLAB_TOKEN", "");
+    let open = Pourlab::launch(command);
+    assert_eq!(open.token, None);
+    let r = open.send_anonymous("POST", "/api/sim/pause", None).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+
+    let mut command = Command::new(binary());
+    command
+        .args(["serve", "--bind", "127.0.0.1:0"])
+        .env("POURLAB_TOKEN", "s3cret\n");
+    let server = Pourlab::launch(command);
+    assert_eq!(server.token.as_deref(), Some("s3cret"));
+    let r = server.send("POST", "/api/sim/pause", None).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+}

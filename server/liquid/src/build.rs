@@ -174,7 +174,7 @@ pub(crate) fn build_regions(shape: &Shape) -> Result<RegionTree, RegionError> {
             }
             let tree = RegionTree::new(cavities, regions.iter().map(|r| r.parent).collect())?;
             if let Some((vertices, triangles)) = whole {
-                tree.check_volume(mesh_volume(vertices, triangles))?;
+                tree.check_volume(mesh_volume(vertices, triangles)?)?;
             }
             Ok(tree)
         }
@@ -235,13 +235,32 @@ pub(crate) fn build_regions(shape: &Shape) -> Result<RegionTree, RegionError> {
     }
 }
 
-/// Signed volume of a closed triangle mesh (divergence theorem).
-fn mesh_volume(vertices: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
-    let at = |i: u32| vertices.get(i as usize).copied().unwrap_or(DVec3::ZERO);
-    triangles
-        .iter()
-        .map(|t| at(t[0]).dot(at(t[1]).cross(at(t[2]))) / 6.0)
-        .sum()
+/// Signed volume of a closed triangle mesh (divergence theorem); the mesh's indices and
+/// numbers are checked, since only this sum reads it.
+fn mesh_volume(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Result<f64, RegionError> {
+    let bad = |reason: String| {
+        RegionError::Shape(MeshError::BadShapeParameter {
+            shape: "whole cavity",
+            reason,
+        })
+    };
+    if let Some(i) = vertices.iter().position(|v| !v.is_finite()) {
+        return Err(bad(format!("vertex {i} is not finite")));
+    }
+    let mut volume = 0.0;
+    for (t, tri) in triangles.iter().enumerate() {
+        let mut corner = [DVec3::ZERO; 3];
+        for (k, &i) in tri.iter().enumerate() {
+            corner[k] = *vertices.get(i as usize).ok_or_else(|| {
+                bad(format!(
+                    "triangle {t} uses vertex {i} of {}",
+                    vertices.len()
+                ))
+            })?;
+        }
+        volume += corner[0].dot(corner[1].cross(corner[2])) / 6.0;
+    }
+    Ok(volume)
 }
 
 /// The convex shapes' cavity (one region).

@@ -55,11 +55,11 @@ pub struct ServeArgs {
     /// Frames per second streamed to viewers.
     #[arg(long, default_value_t = 60, env = "POURLAB_STREAM_RATE", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub stream_rate: u32,
-    /// The control token for HTTP (`Authorization: Bearer`) and the WebSocket (`?token=`);
-    /// default: a random one, printed at start-up.
-    #[arg(long, conflicts_with = "no_auth", env = "POURLAB_TOKEN")]
+    /// The control token for HTTP (`Authorization: Bearer`) and the WebSocket (`?token=`),
+    /// without surrounding spaces; default (or empty): a random one, printed at start-up.
+    #[arg(long, env = "POURLAB_TOKEN")]
     pub token: Option<String>,
-    /// Let anyone change the world (no token).
+    /// Let anyone change the world (no token); wins over a token from the environment.
     #[arg(long)]
     pub no_auth: bool,
     /// Directory of the viewer's built files.
@@ -140,7 +140,9 @@ pub struct HealthArgs {
 impl ServeArgs {
     pub fn into_config(self) -> anyhow::Result<Config> {
         let (scene, _) = scenes::load(&self.scene)?;
-        let token = match (self.no_auth, self.token) {
+        // Trimmed: a token pasted with a newline must still match the header, which is trimmed.
+        let token = self.token.map(|t| t.trim().to_string());
+        let token = match (self.no_auth, token) {
             (true, _) => None,
             (false, Some(t)) if !t.is_empty() => Some(t),
             (false, _) => Some(random_token()?),

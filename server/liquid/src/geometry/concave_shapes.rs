@@ -520,10 +520,13 @@ pub fn branched_flask(
             "arm height + arm width must be < neck height".to_string(),
         ));
     }
-    if segments < 3 {
+    if !(3..=shapes::MAX_SEGMENTS).contains(&segments) {
         return Err(bad(
             "branched flask",
-            format!("segments must be >= 3 (got {segments})"),
+            format!(
+                "segments must be 3 to {} (got {segments})",
+                shapes::MAX_SEGMENTS
+            ),
         ));
     }
     let flask = volumetric_flask(bulb_radius, neck_radius, neck_height, segments)?;

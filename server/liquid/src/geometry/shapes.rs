@@ -4,6 +4,11 @@
 
 use std::f64::consts::TAU;
 
+/// Most segments around and points up a solid of revolution: 1024 × 1024 is already ~2
+/// million faces, past any use and small enough that a bad scene cannot exhaust memory.
+pub const MAX_SEGMENTS: u32 = 1024;
+pub const MAX_PROFILE_POINTS: usize = 1024;
+
 use glam::DVec3;
 
 use super::{Cavity, MeshError};
@@ -77,8 +82,14 @@ pub fn bowl(radius: f64, depth: f64, segments: u32, rings: u32) -> Result<Cavity
             format!("depth must be < 2·radius (got {depth} for radius {radius})"),
         ));
     }
-    if rings < 1 {
-        return Err(bad("bowl", "rings must be >= 1".to_string()));
+    if rings < 1 || rings as usize >= MAX_PROFILE_POINTS {
+        return Err(bad(
+            "bowl",
+            format!(
+                "rings must be 1 to {} (got {rings})",
+                MAX_PROFILE_POINTS - 1
+            ),
+        ));
     }
     // Polar angle from the bottom point to the rim: cos α = (R - depth) / R.
     let rim = ((radius - depth) / radius).acos();
@@ -103,10 +114,19 @@ fn lathe_named(
     profile: &[(f64, f64)],
     segments: u32,
 ) -> Result<Cavity, MeshError> {
-    if segments < 3 {
+    if !(3..=MAX_SEGMENTS).contains(&segments) {
         return Err(bad(
             shape,
-            format!("segments must be >= 3 (got {segments})"),
+            format!("segments must be 3 to {MAX_SEGMENTS} (got {segments})"),
+        ));
+    }
+    if profile.len() > MAX_PROFILE_POINTS {
+        return Err(bad(
+            shape,
+            format!(
+                "a profile has at most {MAX_PROFILE_POINTS} points (got {})",
+                profile.len()
+            ),
         ));
     }
     if profile.len() < 2 {
