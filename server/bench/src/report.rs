@@ -1,6 +1,9 @@
 //! What a run measured (a volume trace and its wall time), the three figures drawn from it
 //! (cost of a simulated second, error, time to settle), and the markdown table.
 
+/// How long a volume must stay in its settling band, at the end of a run, to count as settled.
+pub const SETTLED_FOR_S: f64 = 0.5;
+
 /// One system at one setting on one scene.
 #[derive(Clone, Debug)]
 pub struct Run {
@@ -51,7 +54,8 @@ impl Trace {
     }
 
     /// Seconds after `driven_until` until the volume stays within `band_ml` of its final value.
-    /// A run whose last excursion is within the final tenth of a second has not settled.
+    /// A run whose volume left that band in its last `SETTLED_FOR_S` has not settled: a slow
+    /// drain would otherwise pass for settled just before the end.
     pub fn settle_s(&self, driven_until: f64, band_ml: f64) -> Option<f64> {
         let last = self.last_ml();
         let end = self.times.last().copied().unwrap_or(0.0);
@@ -62,7 +66,7 @@ impl Trace {
             .filter(|&(_, &v)| (v - last).abs() > band_ml)
             .map(|(&t, _)| t)
             .fold(f64::NEG_INFINITY, f64::max);
-        if last_out >= end - 0.1 - 1e-9 {
+        if last_out > end - SETTLED_FOR_S + 1e-9 {
             return None;
         }
         Some((last_out - driven_until).max(0.0))
@@ -119,5 +123,8 @@ mod tests {
         assert!((settle - 0.2).abs() < 1e-12);
         assert_eq!(t.settle_s(0.5, 0.5), Some(0.0));
         assert_eq!(trace(&[1.0, 1.0, 1.0, 5.0, 1.0]).settle_s(0.0, 0.5), None);
+        // Out of the band 0.4 s before the end: within the last SETTLED_FOR_S.
+        let late = trace(&[1.0, 1.0, 1.0, 1.0, 5.0, 1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(late.settle_s(0.0, 0.5), None);
     }
 }

@@ -18,7 +18,7 @@ pub const GRAVITY_M_PER_S2: f64 = 9.81;
 pub const TILT_RATE_DEG_PER_S: f64 = 15.0;
 pub const TILT_FINAL_DEG: f64 = 90.0;
 pub const TILT_DURATION_S: f64 = TILT_FINAL_DEG / TILT_RATE_DEG_PER_S;
-pub const TILT_HOLD_S: f64 = 1.0;
+pub const TILT_HOLD_S: f64 = 2.0;
 
 /// The tilt angle (degrees) at time `t` of a tilt that stops at `final_deg`.
 pub fn tilt_deg(t: f64, final_deg: f64) -> f64 {
