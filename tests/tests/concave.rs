@@ -337,7 +337,7 @@ async fn bad_concave_shapes_are_refused_naming_the_field_and_leave_the_world_alo
         ),
         (
             huge,
-            "containers[0].shape.volumetric_flask: container \"flask\": shape: volumetric flask: segments must be 3 to 1024 (got 4000000000)",
+            "containers[0].shape.volumetric_flask: container \"flask\": shape: volumetric flask: segments must be 3 to 4096 (got 4000000000)",
         ),
         (
             too_many,

@@ -4,10 +4,12 @@
 
 use std::f64::consts::TAU;
 
-/// Most segments around and points up a solid of revolution: 1024 × 1024 is already ~2
-/// million faces, past any use and small enough that a bad scene cannot exhaust memory.
-pub const MAX_SEGMENTS: u32 = 1024;
+/// Most segments around a solid of revolution (4096 makes a cylinder's volume the circle's
+/// within 4e-7), most points up its profile, and most of both at once: about half a million
+/// faces, past any scene's use and small enough that a bad scene cannot exhaust memory.
+pub const MAX_SEGMENTS: u32 = 4096;
 pub const MAX_PROFILE_POINTS: usize = 1024;
+pub const MAX_LATHE_QUADS: usize = 1 << 18;
 
 use glam::DVec3;
 
@@ -125,6 +127,15 @@ fn lathe_named(
             shape,
             format!(
                 "a profile has at most {MAX_PROFILE_POINTS} points (got {})",
+                profile.len()
+            ),
+        ));
+    }
+    if profile.len() * segments as usize > MAX_LATHE_QUADS {
+        return Err(bad(
+            shape,
+            format!(
+                "{} profile points × {segments} segments is over {MAX_LATHE_QUADS}",
                 profile.len()
             ),
         ));
