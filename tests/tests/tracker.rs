@@ -301,6 +301,16 @@ async fn calibration_round_trip_capture_and_bad_input() {
             "scale",
         ),
         (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": 1e308, "container_axis": "y"}"#,
+            422,
+            "scale",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 2000, 0], "scale": 1, "container_axis": "y"}"#,
+            422,
+            "offset",
+        ),
+        (
             r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0], "scale": 1, "container_axis": "y"}"#,
             422,
             "offset",

@@ -32,6 +32,8 @@ pub struct Metrics {
     pub tracker_latency: Histogram,
     /// Tracker samples for a container the scene does not have (or that is fixed).
     pub tracker_samples_unbound_total: AtomicU64,
+    /// Tracker samples whose calibrated target was not a finite pose (dropped).
+    pub tracker_samples_not_finite_total: AtomicU64,
 }
 
 /// Upper bounds (s) of the latency histogram's buckets; one more bucket takes the rest.
@@ -213,6 +215,12 @@ impl Metrics {
             "counter",
             "Tracker samples for a container the scene lacks or cannot move.",
             c(&self.tracker_samples_unbound_total),
+        );
+        line(
+            "pourlab_tracker_samples_not_finite_total",
+            "counter",
+            "Tracker samples dropped because their calibrated target was not a finite pose.",
+            c(&self.tracker_samples_not_finite_total),
         );
         self.tracker_latency.render(
             &mut out,

@@ -334,6 +334,11 @@ pub fn start(
     Ok((SimThread { stop, thread }, handle))
 }
 
+/// A pose the smoother and the world can take: finite, with a quaternion that normalises.
+fn usable_target(p: &Pose) -> bool {
+    p.position.is_finite() && p.orientation.is_finite() && p.orientation.length() > 1e-6
+}
+
 #[derive(Clone, Copy)]
 struct Hold {
     slot: u16,
@@ -461,13 +466,21 @@ impl Sim {
     }
 
     fn step_once(&mut self) {
-        for (i, follow) in self.follows.iter_mut().enumerate() {
-            if let Some(f) = follow {
-                let applied = self.world.set_pose(i, f.smoother.advance());
-                debug_assert!(applied.is_ok(), "tracker pose refused: {applied:?}");
-                if let Some(t) = f.received.take() {
-                    self.metrics.tracker_latency.observe(t.elapsed());
-                }
+        for i in 0..self.follows.len() {
+            let Some(f) = &mut self.follows[i] else {
+                continue;
+            };
+            let pose = f.smoother.advance();
+            let received = f.received.take();
+            // Targets are checked finite before they are followed; this is the last guard
+            // (the smoothing between far-apart finite poses could still overflow).
+            if let Err(e) = self.world.set_pose(i, pose) {
+                tracing::error!("the tracker's smoothed pose was refused ({e}): letting go");
+                self.unfollow(i);
+                continue;
+            }
+            if let Some(t) = received {
+                self.metrics.tracker_latency.observe(t.elapsed());
             }
         }
         let next_t = self.world.time() + self.world.dt();
@@ -782,6 +795,13 @@ impl Sim {
                 .fetch_add(1, Ordering::Relaxed);
             return;
         };
+        if !usable_target(&target) {
+            tracing::debug!(station, "tracker target is not a finite pose: dropped");
+            self.metrics
+                .tracker_samples_not_finite_total
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        }
         self.metrics
             .tracker_samples_applied_total
             .fetch_add(1, Ordering::Relaxed);
@@ -914,8 +934,11 @@ impl Sim {
                 target,
                 ..
             } => {
-                if let Some(i) = index(self, &container) {
-                    self.follow(i, station, target.to_pose(), None);
+                let target = target.to_pose();
+                if let Some(i) = index(self, &container)
+                    && usable_target(&target)
+                {
+                    self.follow(i, station, target, None);
                 }
             }
             Input::TrackerLost { container } => {
@@ -1057,5 +1080,101 @@ impl Sim {
             }
         }
         Ok(self.status())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DQuat, DVec3};
+
+    fn started(session: Session) -> (SimThread, SimHandle, Arc<Metrics>) {
+        let (scene, _) = crate::scenes::load("thesis").unwrap();
+        let world = World::new(&scene.to_scene().unwrap()).unwrap();
+        let metrics = Arc::new(Metrics::default());
+        let config = SimConfig {
+            rate: 1000,
+            stream_rate: 60,
+            smoothing_s: 0.04,
+        };
+        let (thread, handle) =
+            start(world, Arc::new(scene), config, metrics.clone(), session).unwrap();
+        (thread, handle, metrics)
+    }
+
+    fn sample(target: Pose) -> SimInput {
+        SimInput::Tracker {
+            station: 1,
+            container: Some("cup".into()),
+            raw: RawPose {
+                position: DVec3::ZERO,
+                orientation: DQuat::IDENTITY,
+            },
+            target,
+            received: Instant::now(),
+        }
+    }
+
+    async fn cup(sim: &SimHandle) -> crate::state::ContainerState {
+        let state = sim.ask(|reply| SimInput::State { reply }).await.unwrap();
+        state
+            .containers
+            .into_iter()
+            .find(|c| c.id == "cup")
+            .unwrap()
+    }
+
+    #[tokio::test]
+    async fn a_target_that_is_not_finite_is_dropped_and_counted() {
+        let (thread, sim, metrics) = started(Session::Live(None));
+        let before = cup(&sim).await.pose.position;
+        let bad = [
+            Pose::new(DVec3::new(f64::INFINITY, 0.0, 0.0), DQuat::IDENTITY),
+            Pose::new(DVec3::new(f64::NAN, 0.0, 0.0), DQuat::IDENTITY),
+            Pose::new(DVec3::ZERO, DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0)),
+            Pose::new(DVec3::ZERO, DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
+        ];
+        for target in bad {
+            sim.send(sample(target)).unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let c = cup(&sim).await;
+        assert_eq!(c.pose.position, before, "the cup did not move");
+        assert!(c.pose.orientation.iter().all(|v| v.is_finite()));
+        assert_eq!(
+            metrics
+                .tracker_samples_not_finite_total
+                .load(Ordering::Relaxed),
+            4
+        );
+        assert_eq!(
+            metrics
+                .tracker_samples_applied_total
+                .load(Ordering::Relaxed),
+            0
+        );
+        // Not followed: the API may still move it.
+        let r = sim
+            .ask(|reply| SimInput::SetPose {
+                container: "cup".into(),
+                pose: Pose::new(DVec3::new(0.0, 0.3, 0.0), DQuat::IDENTITY),
+                slot: None,
+                reply,
+            })
+            .await;
+        assert_eq!(r, Ok(()));
+        // A good sample after them is followed.
+        sim.send(sample(Pose::new(
+            DVec3::new(0.1, 0.2, 0.0),
+            DQuat::IDENTITY,
+        )))
+        .unwrap();
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let p = cup(&sim).await.pose.position;
+        assert!(
+            (DVec3::from_array(p) - DVec3::new(0.1, 0.2, 0.0)).length() < 1e-3,
+            "{p:?}"
+        );
+        thread.stop();
     }
 }

@@ -66,6 +66,8 @@ pub struct CountsJson {
     pub applied: u64,
     /// For a container the scene lacks or cannot move.
     pub unbound: u64,
+    /// Dropped because the calibrated target was not a finite pose.
+    pub not_finite: u64,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -138,6 +140,7 @@ fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
             dropped_busy: view.dropped_busy.load(Relaxed),
             applied,
             unbound: m.tracker_samples_unbound_total.load(Relaxed),
+            not_finite: m.tracker_samples_not_finite_total.load(Relaxed),
         },
         latency_us: LatencyJson {
             mean: mean_s * 1e6,

@@ -50,14 +50,20 @@ impl Axis {
 pub struct CalibrationJson {
     /// Source frame → world, quaternion `[x, y, z, w]` (normalised on input).
     pub rotation: [f64; 4],
-    /// Where the source's origin is in the world (m).
+    /// Where the source's origin is in the world (m); each component within ±1000.
     pub offset: [f64; 3],
-    /// World metres per source metre (> 0).
+    /// World metres per source metre: > 0 and at most 1000.
     pub scale: f64,
     /// The receiver axis that lies along the container's axis (its up when upright):
     /// `x`, `-x`, `y`, `-y`, `z` or `-z`.
     pub container_axis: Axis,
 }
+
+/// The largest `scale` accepted: a bench is metres across, and anything far beyond this only
+/// sends containers (and their floating-point maths) out of the world.
+pub const MAX_SCALE: f64 = 1e3;
+/// The largest |`offset`| component accepted (m).
+pub const MAX_OFFSET_M: f64 = 1e3;
 
 /// A checked calibration, ready to apply.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -130,8 +136,16 @@ impl Calibration {
         if !j.offset.iter().all(|v| v.is_finite()) {
             return Err("offset: every component must be finite".into());
         }
-        if !(j.scale.is_finite() && j.scale > 0.0) {
-            return Err(format!("scale: must be finite and > 0 (got {})", j.scale));
+        if let Some(v) = j.offset.iter().find(|v| v.abs() > MAX_OFFSET_M) {
+            return Err(format!(
+                "offset: every component must be within ±{MAX_OFFSET_M} m (got {v})"
+            ));
+        }
+        if !(j.scale.is_finite() && j.scale > 0.0 && j.scale <= MAX_SCALE) {
+            return Err(format!(
+                "scale: must be > 0 and at most {MAX_SCALE} (got {})",
+                j.scale
+            ));
         }
         let unit = if (n - 1.0).abs() < 1e-12 { q } else { q / n };
         Ok(Calibration::new(
@@ -302,7 +316,28 @@ mod tests {
                 },
                 "offset",
             ),
+            (
+                CalibrationJson {
+                    offset: [0.0, 0.0, -1001.0],
+                    ..good
+                },
+                "offset",
+            ),
             (CalibrationJson { scale: 0.0, ..good }, "scale"),
+            (
+                CalibrationJson {
+                    scale: 1e308,
+                    ..good
+                },
+                "scale",
+            ),
+            (
+                CalibrationJson {
+                    scale: MAX_SCALE * 1.001,
+                    ..good
+                },
+                "scale",
+            ),
             (
                 CalibrationJson {
                     scale: -1.0,
@@ -315,6 +350,13 @@ mod tests {
             let e = Calibration::from_json(&json).unwrap_err();
             assert!(e.starts_with(field), "{e}");
         }
+        // The bounds themselves are accepted.
+        let edge = CalibrationJson {
+            offset: [MAX_OFFSET_M, -MAX_OFFSET_M, 0.0],
+            scale: MAX_SCALE,
+            ..good
+        };
+        assert!(Calibration::from_json(&edge).is_ok());
         let scaled = CalibrationJson {
             rotation: [0.0, 0.0, 0.0, 2.0],
             ..good
