@@ -4,13 +4,15 @@
 //! file is flushed whenever the channel runs dry. `load` reads a recording back for
 //! `pourlab replay`. Owns the file format; the sim thread decides what to record and replays it.
 //!
+//! An existing file is never overwritten: `start` renames it aside first (`NAME.<unix-seconds>`).
+//!
 //! The first line is `start` (the scene and the settings a replay must share, generation 0);
 //! the last, written at shutdown, is `end`.
 //! A replay applies each entry when its (gen, step) comes round, so it repeats the world step
 //! for step (numbers are written and read back exactly: serde_json's `float_roundtrip`).
 
 use std::io::{BufRead, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 use std::time::Instant;
@@ -140,9 +142,21 @@ impl RecorderThread {
     }
 }
 
-/// Creates (or truncates) `path` and starts writing to it.
+/// Creates `path` and starts writing to it. An existing file (say, the session of a server
+/// that crashed and was restarted) is first renamed aside to `NAME.<unix-seconds>` (or
+/// `NAME.<unix-seconds>.N` if that is taken), and the rename is logged: nothing is lost.
 pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
-    let file = std::fs::File::create(path)
+    if let Some(aside) = move_aside(path)? {
+        tracing::warn!(
+            file = %path.display(),
+            kept = %aside.display(),
+            "a recording already existed: renamed aside"
+        );
+    }
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
         .with_context(|| format!("cannot create the recording {}", path.display()))?;
     let (tx, rx) = channel();
     let shown = path.display().to_string();
@@ -161,6 +175,35 @@ pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
         },
         RecorderThread(thread),
     ))
+}
+
+/// Renames an existing `path` to a free `NAME.<unix-seconds>[.N]`; `None` if there was none.
+fn move_aside(path: &Path) -> anyhow::Result<Option<PathBuf>> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => bail!("cannot look at the recording {}: {e}", path.display()),
+        Ok(_) => {}
+    }
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let with = |suffix: String| {
+        let mut name = path.as_os_str().to_owned();
+        name.push(suffix);
+        PathBuf::from(name)
+    };
+    let aside = std::iter::once(with(format!(".{secs}")))
+        .chain((1..1000).map(|n| with(format!(".{secs}.{n}"))))
+        .find(|p| matches!(std::fs::symlink_metadata(p), Err(e) if e.kind() == std::io::ErrorKind::NotFound))
+        .with_context(|| format!("no free name to keep the old recording {}", path.display()))?;
+    std::fs::rename(path, &aside).with_context(|| {
+        format!(
+            "cannot rename the old recording {} to {}",
+            path.display(),
+            aside.display()
+        )
+    })?;
+    Ok(Some(aside))
 }
 
 fn write(rx: &Receiver<Entry>, mut out: impl Write) -> std::io::Result<()> {
@@ -284,5 +327,50 @@ mod tests {
         std::fs::write(&path, "not json\n").unwrap();
         assert!(load(&path).unwrap_err().to_string().contains("line 1"));
         std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn an_existing_recording_is_renamed_aside_not_truncated() {
+        let dir = std::env::temp_dir().join(format!("pourlab-record-aside-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("session.jsonl");
+        let crashed = "{\"the\": \"crashed session\"}\n";
+        let older = "{\"an\": \"older one\"}\n";
+        let kept = |dir: &Path| {
+            let mut v: Vec<String> = std::fs::read_dir(dir)
+                .unwrap()
+                .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
+                .collect();
+            v.sort();
+            v
+        };
+        // Twice within the same second: the second rename must not overwrite the first.
+        for (n, old) in [crashed, older].iter().enumerate() {
+            std::fs::write(&path, old).unwrap();
+            let (rec, thread) = start(&path).unwrap();
+            rec.record(1, 5, Input::End);
+            drop(rec);
+            thread.finish();
+            let files = kept(&dir);
+            assert_eq!(files.len(), n + 2, "{files:?}");
+        }
+        let fresh = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            fresh.contains("\"end\"") && fresh.lines().count() == 1,
+            "{fresh}"
+        );
+        let files = kept(&dir);
+        assert!(files.contains(&crashed.to_string()), "{files:?}");
+        assert!(files.contains(&older.to_string()), "{files:?}");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert!(
+            names.iter().all(|n| n.starts_with("session.jsonl")),
+            "{names:?}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
