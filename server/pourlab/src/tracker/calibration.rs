@@ -4,7 +4,7 @@
 //! nothing of the driver or the sim.
 
 use std::path::{Path, PathBuf};
-use std::sync::RwLock;
+use std::sync::{Arc, Mutex, RwLock};
 
 use glam::{DMat3, DQuat, DVec3};
 use liquid::Pose;
@@ -221,11 +221,17 @@ impl Calibration {
 }
 
 /// The calibration in use and its file: the file is written first, then memory, one change
-/// at a time, so that the two never disagree after a change.
+/// at a time, so that the two never disagree after a change. Both happen in one blocking task
+/// that runs to the end even if the request that asked for it goes away.
 pub struct CalibrationStore {
     file: PathBuf,
+    shared: Arc<Shared>,
+}
+
+struct Shared {
     current: RwLock<Calibration>,
-    write: tokio::sync::Mutex<()>,
+    /// Held across the file write and the swap: installs are never interleaved.
+    write: Mutex<()>,
 }
 
 impl CalibrationStore {
@@ -234,28 +240,37 @@ impl CalibrationStore {
         let current = RwLock::new(Calibration::load(&file)?);
         Ok(CalibrationStore {
             file,
-            current,
-            write: tokio::sync::Mutex::new(()),
+            shared: Arc::new(Shared {
+                current,
+                write: Mutex::new(()),
+            }),
         })
     }
 
     pub fn get(&self) -> Calibration {
-        *self.current.read().unwrap_or_else(|p| p.into_inner())
+        *self
+            .shared
+            .current
+            .read()
+            .unwrap_or_else(|p| p.into_inner())
     }
 
     pub fn file(&self) -> &Path {
         &self.file
     }
 
-    /// Saves `calibration` (off the async threads), then puts it in use.
+    /// Saves `calibration`, then puts it in use, both off the async threads in one task: a
+    /// dropped future (a client that hung up) does not stop it half-way.
     pub async fn install(&self, calibration: Calibration) -> std::io::Result<()> {
-        let _one_at_a_time = self.write.lock().await;
-        let file = self.file.clone();
-        tokio::task::spawn_blocking(move || calibration.save(&file))
-            .await
-            .map_err(std::io::Error::other)??;
-        *self.current.write().unwrap_or_else(|p| p.into_inner()) = calibration;
-        Ok(())
+        let (file, shared) = (self.file.clone(), self.shared.clone());
+        tokio::task::spawn_blocking(move || {
+            let _one_at_a_time = shared.write.lock().unwrap_or_else(|p| p.into_inner());
+            calibration.save(&file)?;
+            *shared.current.write().unwrap_or_else(|p| p.into_inner()) = calibration;
+            Ok(())
+        })
+        .await
+        .map_err(std::io::Error::other)?
     }
 }
 
@@ -365,6 +380,42 @@ mod tests {
             Calibration::from_json(&scaled).unwrap().to_json().rotation,
             [0.0, 0.0, 0.0, 1.0]
         );
+    }
+
+    /// A client that hangs up mid-install drops the future: the file and memory must still
+    /// end up agreeing on the new calibration.
+    #[tokio::test]
+    async fn a_dropped_install_still_ends_with_file_and_memory_agreeing() {
+        let dir = std::env::temp_dir().join(format!("pourlab-cal-drop-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("calibration.json");
+        let store = CalibrationStore::open(path.clone()).unwrap();
+        let new = Calibration::default().capture(
+            &raw([0.0, 0.1, 0.2], DQuat::from_rotation_z(0.4)),
+            DVec3::new(1.0, 2.0, 3.0),
+        );
+        // Polled once (the work starts), then dropped.
+        let mut install = Box::pin(store.install(new));
+        let first = std::future::poll_fn(|cx| {
+            std::task::Poll::Ready(std::future::Future::poll(install.as_mut(), cx))
+        })
+        .await;
+        assert!(first.is_pending(), "the install finished within one poll");
+        drop(install);
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        loop {
+            let on_disk = Calibration::load(&path).ok();
+            if on_disk == Some(new) && store.get() == new {
+                break;
+            }
+            assert!(
+                std::time::Instant::now() < deadline,
+                "file {on_disk:?} and memory {:?} disagree",
+                store.get()
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
