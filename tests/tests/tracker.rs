@@ -530,6 +530,10 @@ async fn flags_and_environment() {
             &["serve", "--tracker-station", "3=cup"],
             "station must be 1 or 2",
         ),
+        (
+            &["serve", "--tracker-station", "1,2=cup"],
+            "1 and 2=cup both move container \"cup\"",
+        ),
         (&["serve", "--tracker-format", "hex"], "hex"),
         (&["serve", "--tracker-baud", "0"], "--tracker-baud"),
         (

@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::auth::random_token;
 use crate::config::{Config, Limits};
 use crate::tracker::smooth::DEFAULT_TAU_S;
-use crate::tracker::{Binding, TrackerConfig};
+use crate::tracker::{Binding, TrackerConfig, check_bindings};
 use crate::{record, scenes};
 
 #[derive(Debug, Parser)]
@@ -169,6 +169,7 @@ impl ServeArgs {
                 container: None,
             });
         }
+        check_bindings(&bindings, &scene).map_err(|e| anyhow::anyhow!("--tracker-station: {e}"))?;
         let tracker = non_empty(self.tracker).map(|port| TrackerConfig {
             port,
             baud: self.tracker_baud,

@@ -30,7 +30,8 @@ pub struct Metrics {
     pub tracker_samples_applied_total: AtomicU64,
     /// From the driver's read of a record to the first world step that moves towards it.
     pub tracker_latency: Histogram,
-    /// Tracker samples for a container the scene does not have (or that is fixed).
+    /// Tracker samples for a container the scene does not have, that is fixed, or that
+    /// follows another station.
     pub tracker_samples_unbound_total: AtomicU64,
     /// Tracker samples whose calibrated target was not a finite pose (dropped).
     pub tracker_samples_not_finite_total: AtomicU64,
@@ -213,7 +214,7 @@ impl Metrics {
         line(
             "pourlab_tracker_samples_unbound_total",
             "counter",
-            "Tracker samples for a container the scene lacks or cannot move.",
+            "Tracker samples for a container the scene lacks, cannot move or another station moves.",
             c(&self.tracker_samples_unbound_total),
         );
         line(

@@ -795,6 +795,13 @@ impl Sim {
                 .fetch_add(1, Ordering::Relaxed);
             return;
         };
+        if self.follows[i].is_some_and(|f| f.station != station) {
+            // Possible after a scene change: the start-up check only saw the first scene.
+            self.metrics
+                .tracker_samples_unbound_total
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        }
         if !usable_target(&target) {
             tracing::debug!(station, "tracker target is not a finite pose: dropped");
             self.metrics
@@ -1103,8 +1110,12 @@ mod tests {
     }
 
     fn sample(target: Pose) -> SimInput {
+        sample_from(1, target)
+    }
+
+    fn sample_from(station: u8, target: Pose) -> SimInput {
         SimInput::Tracker {
-            station: 1,
+            station,
             container: Some("cup".into()),
             raw: RawPose {
                 position: DVec3::ZERO,
@@ -1174,6 +1185,29 @@ mod tests {
         assert!(
             (DVec3::from_array(p) - DVec3::new(0.1, 0.2, 0.0)).length() < 1e-3,
             "{p:?}"
+        );
+        thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_followed_container_ignores_another_stations_samples() {
+        let (thread, sim, metrics) = started(Session::Live(None));
+        let one = DVec3::new(0.1, 0.2, 0.0);
+        let two = DVec3::new(-0.1, 0.1, 0.0);
+        for _ in 0..20 {
+            sim.send(sample_from(1, Pose::new(one, DQuat::IDENTITY)))
+                .unwrap();
+            sim.send(sample_from(2, Pose::new(two, DQuat::IDENTITY)))
+                .unwrap();
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let p = DVec3::from_array(cup(&sim).await.pose.position);
+        assert!((p - one).length() < 1e-3, "station 1 keeps it: {p}");
+        assert_eq!(
+            metrics
+                .tracker_samples_unbound_total
+                .load(Ordering::Relaxed),
+            20
         );
         thread.stop();
     }

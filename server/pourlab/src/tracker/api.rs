@@ -64,7 +64,7 @@ pub struct CountsJson {
     pub dropped_busy: u64,
     /// Applied to the world.
     pub applied: u64,
-    /// For a container the scene lacks or cannot move.
+    /// For a container the scene lacks, cannot move, or that follows another station.
     pub unbound: u64,
     /// Dropped because the calibrated target was not a finite pose.
     pub not_finite: u64,

@@ -1,9 +1,11 @@
 //! The ISOTRAK II in the server: starts the `isotrak` driver on its own thread and a bridge
 //! thread that turns each sample into a calibrated target pose and sends it to the sim thread
 //! (never waiting: a full input queue drops the sample and counts it), and tells the sim when
-//! the driver stops streaming. Owns the bindings (station → container), the calibration in
-//! use and the last samples for `/api/tracker`. Must not touch the world: the sim thread
-//! decides who holds a container and smooths the pose ([`smooth`]).
+//! the driver stops streaming. Owns the bindings (station → container; two may not resolve to
+//! one container in the starting scene), the calibration in use and the last samples for
+//! `/api/tracker`. Must not touch the world: the sim thread decides who holds a container
+//! (a container followed by one station ignores another's samples) and smooths the pose
+//! ([`smooth`]).
 //!
 //! - [`calibration`]: source frame → world, the capture, the file.
 //! - [`smooth`]: the per-step low-pass the sim thread applies.
@@ -25,6 +27,7 @@ use isotrak::codec::Format;
 use isotrak::driver::{Driver, DriverConfig, State, StatusHandle, TimedSample};
 use liquid::Pose;
 
+use crate::scene_json::SceneJson;
 use crate::sim::{SimError, SimHandle, SimInput};
 use calibration::{CalibrationStore, RawPose};
 
@@ -69,6 +72,35 @@ impl FromStr for Binding {
             container: container.map(String::from),
         })
     }
+}
+
+impl std::fmt::Display for Binding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.container {
+            Some(c) => write!(f, "{}={c}", self.station),
+            None => write!(f, "{}", self.station),
+        }
+    }
+}
+
+/// Refuses bindings that resolve to the same container in `scene` (a bare station: its first
+/// movable container): two receivers would take it from each other on every sample.
+pub fn check_bindings(bindings: &[Binding], scene: &SceneJson) -> Result<(), String> {
+    let first_movable = scene.containers.iter().find(|c| c.movable).map(|c| &c.id);
+    let resolved: Vec<Option<&String>> = bindings
+        .iter()
+        .map(|b| b.container.as_ref().or(first_movable))
+        .collect();
+    for (j, b) in bindings.iter().enumerate() {
+        let Some(id) = resolved[j] else { continue };
+        if let Some(i) = resolved[..j].iter().position(|r| *r == Some(id)) {
+            return Err(format!(
+                "{} and {b} both move container {id:?}: bind each container to one station",
+                bindings[i]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The last sample of a station, for `/api/tracker` and the capture.
@@ -235,5 +267,21 @@ mod tests {
         assert!("3=cup".parse::<Binding>().unwrap_err().contains("1 or 2"));
         assert!("1=".parse::<Binding>().unwrap_err().contains("container"));
         assert!("x=cup".parse::<Binding>().is_err());
+    }
+
+    #[test]
+    fn bindings_that_resolve_to_one_container_are_refused() {
+        let (scene, _) = crate::scenes::load("thesis").unwrap();
+        let b = |s: &str| s.parse::<Binding>().unwrap();
+        // The thesis scene's first movable container is the cup.
+        let e = check_bindings(&[b("1"), b("2=cup")], &scene).unwrap_err();
+        assert!(e.contains("1 and 2=cup both move container \"cup\""), "{e}");
+        let e = check_bindings(&[b("1=cup"), b("2=cup")], &scene).unwrap_err();
+        assert!(e.contains("both move"), "{e}");
+        let e = check_bindings(&[b("1=cup"), b("1=cup")], &scene).unwrap_err();
+        assert!(e.contains("both move"), "{e}");
+        assert!(check_bindings(&[b("1=cup"), b("2=fixed")], &scene).is_ok());
+        assert!(check_bindings(&[b("1"), b("2=jug")], &scene).is_ok());
+        assert!(check_bindings(&[b("1")], &scene).is_ok());
     }
 }
