@@ -892,7 +892,21 @@ impl Sim {
                     .and_then(|s| World::new(&s).map_err(|e| e.to_string()));
                 match world {
                     Ok(world) => self.replace(world, Arc::new(*scene)),
-                    Err(e) => tracing::error!("the recording's scene does not build: {e}"),
+                    Err(e) => {
+                        // The rest of the recording was made in that world: it cannot be
+                        // replayed, and waiting for its generation would never end.
+                        let dropped = self.replay.as_ref().map_or(0, VecDeque::len);
+                        if let Some(queue) = self.replay.as_mut() {
+                            queue.clear();
+                        }
+                        self.paused = true;
+                        tracing::error!(
+                            step = self.world.step_count(),
+                            dropped,
+                            "the recording's scene does not build ({e}): the replay has ended \
+                             here, paused"
+                        );
+                    }
                 }
             }
             Input::Pose {
@@ -1208,6 +1222,70 @@ mod tests {
                 .tracker_samples_unbound_total
                 .load(Ordering::Relaxed),
             20
+        );
+        thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_replay_whose_scene_does_not_build_ends_there_paused() {
+        let (mut broken, _) = crate::scenes::load("thesis").unwrap();
+        broken.dt = -1.0;
+        assert!(
+            broken
+                .to_scene()
+                .and_then(|s| World::new(&s).map_err(|e| e.to_string()))
+                .is_err()
+        );
+        let entry = |generation, step, input| Entry {
+            generation,
+            step,
+            ms: 0.0,
+            input,
+        };
+        let moved = PoseRec {
+            position: [0.0, 0.3, 0.0],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+        };
+        let pose = |generation, step| {
+            entry(
+                generation,
+                step,
+                Input::Pose {
+                    container: "cup".into(),
+                    pose: moved,
+                    by: "api".into(),
+                },
+            )
+        };
+        let entries = vec![
+            entry(1, 5, Input::Scene(Box::new(broken))),
+            pose(1, 8),
+            pose(2, 3),
+            entry(2, 10, Input::End),
+        ];
+        let (thread, sim, _) = started(Session::Replay(entries));
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let state = loop {
+            let state = sim.ask(|reply| SimInput::State { reply }).await.unwrap();
+            if state.paused {
+                break state;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the replay never ended: {}",
+                state.step
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        };
+        assert_eq!(
+            (state.generation, state.step),
+            (1, 5),
+            "it stopped at the scene"
+        );
+        let c = state.containers.iter().find(|c| c.id == "cup").unwrap();
+        assert_ne!(
+            c.pose.position, moved.position,
+            "nothing after it was applied"
         );
         thread.stop();
     }
