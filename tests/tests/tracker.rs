@@ -246,7 +246,8 @@ fn calibration_file_json(dir: &TempDir) -> Value {
 }
 
 /// `PUT` validates and saves (token needed); bad input changes nothing; the capture makes a
-/// tilted receiver's cup upright at the given place; the file is loaded at the next start.
+/// tilted receiver's cup upright at the given place; the file is loaded at the next start;
+/// with the tracker gone, a stale sample is not captured.
 #[tokio::test]
 async fn calibration_round_trip_capture_and_bad_input() {
     let dir = TempDir::new("calibration");
@@ -405,6 +406,32 @@ async fn calibration_round_trip_capture_and_bad_input() {
     assert_eq!(r.status, 200, "{}", r.body);
     emu.fault("garbage 50");
     assert_eq!(server.get("/healthz").await.status, 200);
+
+    // The port vanishes: once the last sample is over a second old, the capture refuses it
+    // (it would calibrate against where the receiver was) and changes nothing.
+    let in_use = server.get("/api/tracker/calibration").await.json();
+    emu.fault("vanish 8");
+    eventually(
+        "the last sample to age with the tracker down",
+        10,
+        || async {
+            let t = tracker(&server).await;
+            (t["state"] != "streaming" && t["last_samples"][0]["age_s"].as_f64()? > 1.2)
+                .then_some(())
+        },
+    )
+    .await;
+    let r = server
+        .send("POST", "/api/tracker/calibration/capture", None)
+        .await;
+    assert_eq!(r.status, 409, "{}", r.body);
+    assert!(
+        r.body.contains("s old") && r.body.contains("not streaming"),
+        "{}",
+        r.body
+    );
+    assert_eq!(server.get("/api/tracker/calibration").await.json(), in_use);
+    assert_eq!(calibration_file_json(&dir), in_use);
 }
 
 /// Without `--tracker`: `/api/tracker` says so, the capture has nothing to capture from.

@@ -1,9 +1,10 @@
 //! `GET /api/tracker` (open) and the calibration routes (`PUT` and the capture need the
 //! token). Owns their JSON and validation; changes the calibration in use and its file, never
 //! the world (the next sample simply lands elsewhere). The calibration can be read and set
-//! without a tracker attached (to prepare one); the capture needs a streaming tracker.
+//! without a tracker attached (to prepare one); the capture needs a streaming tracker (or a
+//! sample younger than [`CAPTURE_MAX_AGE`]).
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use axum::Json;
 use axum::body::Bytes;
@@ -103,13 +104,21 @@ fn pose_out(position: DVec3, orientation: glam::DQuat) -> PoseOut {
     }
 }
 
+fn state_name(state: &DriverState) -> &'static str {
+    match state {
+        DriverState::Disconnected => "disconnected",
+        DriverState::Initialising => "initialising",
+        DriverState::Streaming => "streaming",
+        DriverState::Error(_) => "error",
+    }
+}
+
 fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
     let st = view.status.get();
-    let (name, reason) = match &st.state {
-        DriverState::Disconnected => ("disconnected", None),
-        DriverState::Initialising => ("initialising", None),
-        DriverState::Streaming => ("streaming", None),
-        DriverState::Error(e) => ("error", Some(e.to_string())),
+    let name = state_name(&st.state);
+    let reason = match &st.state {
+        DriverState::Error(e) => Some(e.to_string()),
+        _ => None,
     };
     let m = &state.metrics;
     let applied = m.tracker_samples_applied_total.load(Relaxed);
@@ -215,6 +224,10 @@ pub struct CaptureBody {
     pub position: Option<[f64; 3]>,
 }
 
+/// Unless the driver streams, the capture refuses a sample older than this: it would
+/// calibrate against where the receiver was, not where it is.
+pub const CAPTURE_MAX_AGE: Duration = Duration::from_secs(1);
+
 /// "This is upright, here": from the station's last sample, tilts the calibration so the
 /// receiver's container is upright and moves it so the container is at `position`. Saved.
 #[utoipa::path(post, path = "/api/tracker/calibration/capture", tag = "tracker",
@@ -261,6 +274,16 @@ pub async fn capture(
             "no sample from station {station} yet: the tracker must stream first"
         )));
     };
+    let age = last.received.elapsed();
+    let driver = view.status.get().state;
+    if !matches!(driver, DriverState::Streaming) && age > CAPTURE_MAX_AGE {
+        return Err(ApiError::Conflict(format!(
+            "station {station}'s last sample is {:.1} s old and the tracker is not streaming \
+             ({}): capture while it streams",
+            age.as_secs_f64(),
+            state_name(&driver)
+        )));
+    }
     let raw: RawPose = last.raw;
     let calibration = state.calibration.get().capture(&raw, here);
     install(&state, calibration).await?;
