@@ -241,6 +241,64 @@ async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
     assert_eq!(server.get("/healthz").await.status, 200);
 }
 
+/// A stall shorter than the driver's 2 s watchdog: the driver still says `streaming`, but the
+/// world lets go of the cup after half a second without a sample, so the API may move it;
+/// when the records resume, the tracker takes it back.
+#[tokio::test]
+async fn a_silent_tracker_lets_go_of_the_cup_before_the_driver_gives_up() {
+    let dir = TempDir::new("silence");
+    let mut emu = Emulator::start(&["--rate", "60", "--motion", "still"]);
+    let server = serve_tracked(&emu, &dir, "thesis", &[]);
+    streaming(&server).await;
+    let rest = [0.15, 0.0, 0.0];
+    eventually("the cup at rest on its place", 5, || async {
+        (distance(position(&cup(&server).await), rest) < 1e-3).then_some(())
+    })
+    .await;
+    let moved = r#"{"position": [0, 0.3, 0]}"#;
+    let r = server
+        .send("PUT", "/api/containers/cup/pose", Some(moved))
+        .await;
+    assert_eq!(r.status, 409, "the tracker has the cup: {}", r.body);
+
+    emu.fault("stall 1.5");
+    let t = eventually("the cup to be let go in the stall", 3, || async {
+        let r = server
+            .send("PUT", "/api/containers/cup/pose", Some(moved))
+            .await;
+        if r.status == 204 {
+            Some(tracker(&server).await)
+        } else {
+            None
+        }
+    })
+    .await;
+    assert_eq!(
+        t["state"], "streaming",
+        "let go by the world's silence timeout, before the driver's watchdog: {t}"
+    );
+    assert!(
+        server.log().contains("no tracker sample for"),
+        "{}",
+        server.log()
+    );
+    eventually("the API pose", 5, || async {
+        (position(&cup(&server).await) == [0.0, 0.3, 0.0]).then_some(())
+    })
+    .await;
+    // The records resume: the tracker takes the cup back to its place.
+    eventually("the cup to follow again", 10, || async {
+        (distance(position(&cup(&server).await), rest) < 1e-3).then_some(())
+    })
+    .await;
+    let t = tracker(&server).await;
+    assert_eq!(
+        t["counts"]["reconnects"], 0,
+        "the driver rode the stall out: {t}"
+    );
+    assert!(t["counts"]["dropped_not_streaming"].is_u64(), "{t}");
+}
+
 fn calibration_file_json(dir: &TempDir) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.path("calibration.json")).unwrap()).unwrap()
 }

@@ -1,6 +1,7 @@
 //! The simulation thread: the only owner of the `World`. It steps at a fixed rate with a
 //! bounded catch-up, drains a bounded input channel (`SimInput`) before each step, applies
-//! keyframe paths, controller grabs and tracker following (smoothed every step), and
+//! keyframe paths, controller grabs and tracker following (smoothed every step; let go after
+//! `TRACKER_SILENCE` without a sample), and
 //! publishes frames (encoded once) through a latest-wins `watch` plus a short log for clients
 //! that fell a few frames behind. It hands every input it applies to the recorder, or, in a
 //! replay, applies recorded inputs at the steps they were recorded at.
@@ -33,6 +34,11 @@ pub const FRAME_LOG: usize = 128;
 pub const MAX_STEP_REQUEST: u64 = 1_000_000;
 /// A grab lapses after this long without a message from its holder.
 pub const GRAB_TIMEOUT: Duration = Duration::from_secs(5);
+/// A container lets go of the tracker after this long (wall time) without a sample for it,
+/// whatever the driver says: "tracker stopped" can be lost on a full queue, and a tracker
+/// that streams nothing for the station is not moving it. Recorded as `tracker_lost`, so a
+/// replay lets go at the same step.
+pub const TRACKER_SILENCE: Duration = Duration::from_millis(500);
 
 pub type Reply<T> = oneshot::Sender<Result<T, SimError>>;
 
@@ -106,6 +112,7 @@ pub enum SimInput {
         received: Instant,
     },
     /// The tracker stopped streaming: containers following `station` stay where they are.
+    /// (The sim thread also lets go by itself after `TRACKER_SILENCE` without a sample.)
     TrackerLost {
         station: u8,
     },
@@ -352,6 +359,8 @@ struct Follow {
     smoother: Smoother,
     /// When the driver read the newest sample, until a step has used it (live only).
     received: Option<Instant>,
+    /// When the newest sample arrived here (wall time; live only: see `TRACKER_SILENCE`).
+    last_sample: Instant,
 }
 
 /// Steps and step time over the current second, for the gauges.
@@ -426,6 +435,7 @@ impl Sim {
             }
             if self.replay.is_none() {
                 self.expire_grabs(now);
+                self.expire_follows(now);
             }
             self.update_window(now);
             if now >= next_frame {
@@ -565,6 +575,22 @@ impl Sim {
                     "grab lapsed after {GRAB_TIMEOUT:?} of silence"
                 );
                 self.set_hold(i, None);
+            }
+        }
+    }
+
+    /// Lets go of containers whose station has sent nothing for `TRACKER_SILENCE` (live only:
+    /// a replay lets go where the recording says).
+    fn expire_follows(&mut self, now: Instant) {
+        for i in 0..self.follows.len() {
+            if let Some(f) = self.follows[i]
+                && now.saturating_duration_since(f.last_sample) > TRACKER_SILENCE
+            {
+                tracing::info!(
+                    station = f.station,
+                    "no tracker sample for {TRACKER_SILENCE:?}: letting go"
+                );
+                self.unfollow(i);
             }
         }
     }
@@ -837,6 +863,7 @@ impl Sim {
                 f.station = station;
                 f.smoother.set_target(target);
                 f.received = received;
+                f.last_sample = Instant::now();
             }
             None => {
                 tracing::info!(
@@ -851,6 +878,7 @@ impl Sim {
                     station,
                     smoother,
                     received,
+                    last_sample: Instant::now(),
                 });
             }
         }
@@ -1288,5 +1316,44 @@ mod tests {
             "nothing after it was applied"
         );
         thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_silent_station_lets_go_after_the_timeout_and_it_is_recorded() {
+        let path =
+            std::env::temp_dir().join(format!("pourlab-silence-{}.jsonl", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let (recorder, writer) = crate::record::start(&path).unwrap();
+        let (thread, sim, _) = started(Session::Live(Some(recorder)));
+        let set_pose = || {
+            sim.ask(|reply| SimInput::SetPose {
+                container: "cup".into(),
+                pose: Pose::new(DVec3::new(0.0, 0.3, 0.0), DQuat::IDENTITY),
+                slot: None,
+                reply,
+            })
+        };
+        let target = Pose::new(DVec3::new(0.1, 0.2, 0.0), DQuat::IDENTITY);
+        // Samples every 100 ms keep it followed past the timeout...
+        let start = Instant::now();
+        while start.elapsed() < TRACKER_SILENCE * 2 {
+            sim.send(sample(target)).unwrap();
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        assert!(matches!(set_pose().await, Err(SimError::Tracked { .. })));
+        // ...and silence lets go (no TrackerLost is ever sent here).
+        tokio::time::sleep(TRACKER_SILENCE + Duration::from_millis(200)).await;
+        assert_eq!(set_pose().await, Ok(()));
+        thread.stop();
+        drop(sim);
+        writer.finish();
+        let recording = crate::record::load(&path).unwrap();
+        let lost = recording
+            .entries
+            .iter()
+            .filter(|e| matches!(&e.input, Input::TrackerLost { container } if container == "cup"))
+            .count();
+        assert_eq!(lost, 1, "{:?}", recording.entries);
+        std::fs::remove_file(&path).unwrap();
     }
 }

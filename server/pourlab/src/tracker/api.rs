@@ -63,6 +63,8 @@ pub struct CountsJson {
     pub dropped_by_driver: u64,
     /// Dropped because the world's input queue was full.
     pub dropped_busy: u64,
+    /// Dropped because the driver was not streaming when the bridge took them.
+    pub dropped_not_streaming: u64,
     /// Applied to the world.
     pub applied: u64,
     /// For a container the scene lacks, cannot move, or that follows another station.
@@ -147,6 +149,7 @@ fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
             reconnects: st.reconnects,
             dropped_by_driver: st.dropped,
             dropped_busy: view.dropped_busy.load(Relaxed),
+            dropped_not_streaming: view.dropped_not_streaming.load(Relaxed),
             applied,
             unbound: m.tracker_samples_unbound_total.load(Relaxed),
             not_finite: m.tracker_samples_not_finite_total.load(Relaxed),

@@ -1,7 +1,8 @@
 //! The ISOTRAK II in the server: starts the `isotrak` driver on its own thread and a bridge
 //! thread that turns each sample into a calibrated target pose and sends it to the sim thread
-//! (never waiting: a full input queue drops the sample and counts it), and tells the sim when
-//! the driver stops streaming. Owns the bindings (station → container; two may not resolve to
+//! (never waiting: a full input queue drops the sample and counts it; samples taken while the
+//! driver is not streaming are dropped and counted too), and tells the sim when the driver
+//! stops streaming (best effort: the sim also lets go by itself after a silence). Owns the bindings (station → container; two may not resolve to
 //! one container in the starting scene), the calibration in use and the last samples for
 //! `/api/tracker`. Must not touch the world: the sim thread decides who holds a container
 //! (a container followed by one station ignores another's samples) and smooths the pose
@@ -121,6 +122,8 @@ pub struct TrackerView {
     pub last: Mutex<[Option<LastSample>; 2]>,
     /// Samples not sent because the sim's input queue was full.
     pub dropped_busy: AtomicU64,
+    /// Samples not sent because the driver was not streaming when the bridge took them.
+    pub dropped_not_streaming: AtomicU64,
 }
 
 impl TrackerView {
@@ -163,6 +166,7 @@ impl Tracker {
             calibration,
             last: Mutex::new([None; 2]),
             dropped_busy: AtomicU64::new(0),
+            dropped_not_streaming: AtomicU64::new(0),
         });
         let stop = Arc::new(AtomicBool::new(false));
         let bridge = {
@@ -201,6 +205,12 @@ fn bridge(samples: &Receiver<TimedSample>, view: &TrackerView, sim: &SimHandle, 
     let mut streaming = false;
     while !stop.load(Ordering::Relaxed) {
         match samples.recv_timeout(BRIDGE_POLL) {
+            // A sample still queued when the driver stopped must not take the container
+            // back after "stopped" (nor does a first batch read before the driver says it
+            // streams: the next records follow within a sample period).
+            Ok(_) if !matches!(view.status.get().state, State::Streaming) => {
+                view.dropped_not_streaming.fetch_add(1, Ordering::Relaxed);
+            }
             Ok(s) => forward(&s, view, sim),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => break,
