@@ -22,7 +22,8 @@ services:
       # 1 drives the scene's first movable container).
       POURLAB_TRACKER_FORMAT: ${POURLAB_TRACKER_FORMAT:-ascii}
       POURLAB_TRACKER_STATION: ${POURLAB_TRACKER_STATION:-}
-      # A file under /data to record every input to, for `pourlab replay`; empty: none.
+      # A file under /data to record every input to, for `pourlab replay`; empty: none. On a
+      # restart an existing file is renamed aside (FILE.<unix-seconds>), not overwritten.
       POURLAB_RECORD: ${POURLAB_RECORD:-}
       RUST_LOG: ${RUST_LOG:-info}
     ports:
