@@ -456,8 +456,24 @@ async fn calibration_round_trip_capture_and_bad_input() {
         server.get("/api/tracker/calibration").await.json(),
         captured
     );
-    // A capture with an empty body takes the bound container's place.
+    // A capture that would put the offset out of bounds is refused (the next start could not
+    // load it) and changes nothing.
     streaming(&server).await;
+    let r = server
+        .send(
+            "POST",
+            "/api/tracker/calibration/capture",
+            Some(r#"{"position": [5000, 0, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 422, "{}", r.body);
+    assert!(
+        r.body.contains("position") && r.body.contains("offset"),
+        "{}",
+        r.body
+    );
+    assert_eq!(calibration_file_json(&dir), captured);
+    // A capture with an empty body takes the bound container's place.
     let r = server
         .send("POST", "/api/tracker/calibration/capture", None)
         .await;

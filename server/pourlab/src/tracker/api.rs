@@ -289,6 +289,13 @@ pub async fn capture(
     }
     let raw: RawPose = last.raw;
     let calibration = state.calibration.get().capture(&raw, here);
+    // A far `position` gives a far offset: refuse what `PUT` (and the next start's load of
+    // the file) would refuse.
+    Calibration::from_json(&calibration.to_json()).map_err(|e| {
+        ApiError::Invalid(format!(
+            "position: the captured calibration is out of bounds ({e})"
+        ))
+    })?;
     install(&state, calibration).await?;
     Ok(Json(calibration.to_json()))
 }
