@@ -182,6 +182,10 @@ fn move_aside(path: &Path) -> anyhow::Result<Option<PathBuf>> {
     match std::fs::symlink_metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => bail!("cannot look at the recording {}: {e}", path.display()),
+        Ok(m) if m.is_dir() => bail!(
+            "cannot create the recording {}: it is a directory",
+            path.display()
+        ),
         Ok(_) => {}
     }
     let secs = std::time::SystemTime::now()
@@ -371,6 +375,12 @@ mod tests {
             names.iter().all(|n| n.starts_with("session.jsonl")),
             "{names:?}"
         );
+        // A directory is not a recording to keep: refused, left alone.
+        let sub = dir.join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        let e = start(&sub).err().unwrap().to_string();
+        assert!(e.contains("is a directory"), "{e}");
+        assert!(sub.is_dir());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
