@@ -1,6 +1,7 @@
 //! The tracker end to end: the real `isotrak-emu` on a real pseudo-terminal drives the cup of
-//! a running `pourlab serve --tracker`; the port vanishes and comes back; the calibration is
-//! set, captured, saved and loaded; a recorded session replays to the same world.
+//! a running `pourlab serve --tracker`; the port vanishes and comes back; a short stall frees
+//! the cup; the calibration is set, captured, saved and loaded; a recorded session replays to
+//! the same world.
 
 use std::future::Future;
 use std::path::PathBuf;
