@@ -1,6 +1,7 @@
 //! The tracker end to end: the real `isotrak-emu` on a real pseudo-terminal drives the cup of
-//! a running `pourlab serve --tracker`; the port vanishes and comes back; the calibration is
-//! set, captured, saved and loaded; a recorded session replays to the same world.
+//! a running `pourlab serve --tracker`; the port vanishes and comes back; a short stall frees
+//! the cup; the calibration is set, captured, saved and loaded; a recorded session replays to
+//! the same world.
 
 use std::future::Future;
 use std::path::PathBuf;
@@ -241,12 +242,71 @@ async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
     assert_eq!(server.get("/healthz").await.status, 200);
 }
 
+/// A stall shorter than the driver's 2 s watchdog: the driver still says `streaming`, but the
+/// world lets go of the cup after half a second without a sample, so the API may move it;
+/// when the records resume, the tracker takes it back.
+#[tokio::test]
+async fn a_silent_tracker_lets_go_of_the_cup_before_the_driver_gives_up() {
+    let dir = TempDir::new("silence");
+    let mut emu = Emulator::start(&["--rate", "60", "--motion", "still"]);
+    let server = serve_tracked(&emu, &dir, "thesis", &[]);
+    streaming(&server).await;
+    let rest = [0.15, 0.0, 0.0];
+    eventually("the cup at rest on its place", 5, || async {
+        (distance(position(&cup(&server).await), rest) < 1e-3).then_some(())
+    })
+    .await;
+    let moved = r#"{"position": [0, 0.3, 0]}"#;
+    let r = server
+        .send("PUT", "/api/containers/cup/pose", Some(moved))
+        .await;
+    assert_eq!(r.status, 409, "the tracker has the cup: {}", r.body);
+
+    emu.fault("stall 1.5");
+    let t = eventually("the cup to be let go in the stall", 3, || async {
+        let r = server
+            .send("PUT", "/api/containers/cup/pose", Some(moved))
+            .await;
+        if r.status == 204 {
+            Some(tracker(&server).await)
+        } else {
+            None
+        }
+    })
+    .await;
+    assert_eq!(
+        t["state"], "streaming",
+        "let go by the world's silence timeout, before the driver's watchdog: {t}"
+    );
+    assert!(
+        server.log().contains("no tracker sample for"),
+        "{}",
+        server.log()
+    );
+    eventually("the API pose", 5, || async {
+        (position(&cup(&server).await) == [0.0, 0.3, 0.0]).then_some(())
+    })
+    .await;
+    // The records resume: the tracker takes the cup back to its place.
+    eventually("the cup to follow again", 10, || async {
+        (distance(position(&cup(&server).await), rest) < 1e-3).then_some(())
+    })
+    .await;
+    let t = tracker(&server).await;
+    assert_eq!(
+        t["counts"]["reconnects"], 0,
+        "the driver rode the stall out: {t}"
+    );
+    assert!(t["counts"]["dropped_not_streaming"].is_u64(), "{t}");
+}
+
 fn calibration_file_json(dir: &TempDir) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.path("calibration.json")).unwrap()).unwrap()
 }
 
 /// `PUT` validates and saves (token needed); bad input changes nothing; the capture makes a
-/// tilted receiver's cup upright at the given place; the file is loaded at the next start.
+/// tilted receiver's cup upright at the given place; the file is loaded at the next start;
+/// with the tracker gone, a stale sample is not captured.
 #[tokio::test]
 async fn calibration_round_trip_capture_and_bad_input() {
     let dir = TempDir::new("calibration");
@@ -299,6 +359,16 @@ async fn calibration_round_trip_capture_and_bad_input() {
             r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": -2, "container_axis": "y"}"#,
             422,
             "scale",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0, 0], "scale": 1e308, "container_axis": "y"}"#,
+            422,
+            "scale",
+        ),
+        (
+            r#"{"rotation": [0, 0, 0, 1], "offset": [0, 2000, 0], "scale": 1, "container_axis": "y"}"#,
+            422,
+            "offset",
         ),
         (
             r#"{"rotation": [0, 0, 0, 1], "offset": [0, 0], "scale": 1, "container_axis": "y"}"#,
@@ -387,14 +457,56 @@ async fn calibration_round_trip_capture_and_bad_input() {
         server.get("/api/tracker/calibration").await.json(),
         captured
     );
-    // A capture with an empty body takes the bound container's place.
+    // A capture that would put the offset out of bounds is refused (the next start could not
+    // load it) and changes nothing.
     streaming(&server).await;
+    let r = server
+        .send(
+            "POST",
+            "/api/tracker/calibration/capture",
+            Some(r#"{"position": [5000, 0, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 422, "{}", r.body);
+    assert!(
+        r.body.contains("position") && r.body.contains("offset"),
+        "{}",
+        r.body
+    );
+    assert_eq!(calibration_file_json(&dir), captured);
+    // A capture with an empty body takes the bound container's place.
     let r = server
         .send("POST", "/api/tracker/calibration/capture", None)
         .await;
     assert_eq!(r.status, 200, "{}", r.body);
     emu.fault("garbage 50");
     assert_eq!(server.get("/healthz").await.status, 200);
+
+    // The port vanishes: once the last sample is over a second old, the capture refuses it
+    // (it would calibrate against where the receiver was) and changes nothing.
+    let in_use = server.get("/api/tracker/calibration").await.json();
+    emu.fault("vanish 8");
+    eventually(
+        "the last sample to age with the tracker down",
+        10,
+        || async {
+            let t = tracker(&server).await;
+            (t["state"] != "streaming" && t["last_samples"][0]["age_s"].as_f64()? > 1.2)
+                .then_some(())
+        },
+    )
+    .await;
+    let r = server
+        .send("POST", "/api/tracker/calibration/capture", None)
+        .await;
+    assert_eq!(r.status, 409, "{}", r.body);
+    assert!(
+        r.body.contains("s old") && r.body.contains("not streaming"),
+        "{}",
+        r.body
+    );
+    assert_eq!(server.get("/api/tracker/calibration").await.json(), in_use);
+    assert_eq!(calibration_file_json(&dir), in_use);
 }
 
 /// Without `--tracker`: `/api/tracker` says so, the capture has nothing to capture from.
@@ -519,6 +631,10 @@ async fn flags_and_environment() {
         (
             &["serve", "--tracker-station", "3=cup"],
             "station must be 1 or 2",
+        ),
+        (
+            &["serve", "--tracker-station", "1,2=cup"],
+            "1 and 2=cup both move container \"cup\"",
         ),
         (&["serve", "--tracker-format", "hex"], "hex"),
         (&["serve", "--tracker-baud", "0"], "--tracker-baud"),

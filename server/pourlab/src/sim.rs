@@ -1,6 +1,7 @@
 //! The simulation thread: the only owner of the `World`. It steps at a fixed rate with a
 //! bounded catch-up, drains a bounded input channel (`SimInput`) before each step, applies
-//! keyframe paths, controller grabs and tracker following (smoothed every step), and
+//! keyframe paths, controller grabs and tracker following (smoothed every step; let go after
+//! `TRACKER_SILENCE` without a sample), and
 //! publishes frames (encoded once) through a latest-wins `watch` plus a short log for clients
 //! that fell a few frames behind. It hands every input it applies to the recorder, or, in a
 //! replay, applies recorded inputs at the steps they were recorded at.
@@ -33,6 +34,11 @@ pub const FRAME_LOG: usize = 128;
 pub const MAX_STEP_REQUEST: u64 = 1_000_000;
 /// A grab lapses after this long without a message from its holder.
 pub const GRAB_TIMEOUT: Duration = Duration::from_secs(5);
+/// A container lets go of the tracker after this long (wall time) without a sample for it,
+/// whatever the driver says: "tracker stopped" can be lost on a full queue, and a tracker
+/// that streams nothing for the station is not moving it. Recorded as `tracker_lost`, so a
+/// replay lets go at the same step.
+pub const TRACKER_SILENCE: Duration = Duration::from_millis(500);
 
 pub type Reply<T> = oneshot::Sender<Result<T, SimError>>;
 
@@ -106,6 +112,7 @@ pub enum SimInput {
         received: Instant,
     },
     /// The tracker stopped streaming: containers following `station` stay where they are.
+    /// (The sim thread also lets go by itself after `TRACKER_SILENCE` without a sample.)
     TrackerLost {
         station: u8,
     },
@@ -334,6 +341,11 @@ pub fn start(
     Ok((SimThread { stop, thread }, handle))
 }
 
+/// A pose the smoother and the world can take: finite, with a quaternion that normalises.
+fn usable_target(p: &Pose) -> bool {
+    p.position.is_finite() && p.orientation.is_finite() && p.orientation.length() > 1e-6
+}
+
 #[derive(Clone, Copy)]
 struct Hold {
     slot: u16,
@@ -347,6 +359,8 @@ struct Follow {
     smoother: Smoother,
     /// When the driver read the newest sample, until a step has used it (live only).
     received: Option<Instant>,
+    /// When the newest sample arrived here (wall time; live only: see `TRACKER_SILENCE`).
+    last_sample: Instant,
 }
 
 /// Steps and step time over the current second, for the gauges.
@@ -421,6 +435,7 @@ impl Sim {
             }
             if self.replay.is_none() {
                 self.expire_grabs(now);
+                self.expire_follows(now);
             }
             self.update_window(now);
             if now >= next_frame {
@@ -461,13 +476,21 @@ impl Sim {
     }
 
     fn step_once(&mut self) {
-        for (i, follow) in self.follows.iter_mut().enumerate() {
-            if let Some(f) = follow {
-                let applied = self.world.set_pose(i, f.smoother.advance());
-                debug_assert!(applied.is_ok(), "tracker pose refused: {applied:?}");
-                if let Some(t) = f.received.take() {
-                    self.metrics.tracker_latency.observe(t.elapsed());
-                }
+        for i in 0..self.follows.len() {
+            let Some(f) = &mut self.follows[i] else {
+                continue;
+            };
+            let pose = f.smoother.advance();
+            let received = f.received.take();
+            // Targets are checked finite before they are followed; this is the last guard
+            // (the smoothing between far-apart finite poses could still overflow).
+            if let Err(e) = self.world.set_pose(i, pose) {
+                tracing::error!("the tracker's smoothed pose was refused ({e}): letting go");
+                self.unfollow(i);
+                continue;
+            }
+            if let Some(t) = received {
+                self.metrics.tracker_latency.observe(t.elapsed());
             }
         }
         let next_t = self.world.time() + self.world.dt();
@@ -552,6 +575,22 @@ impl Sim {
                     "grab lapsed after {GRAB_TIMEOUT:?} of silence"
                 );
                 self.set_hold(i, None);
+            }
+        }
+    }
+
+    /// Lets go of containers whose station has sent nothing for `TRACKER_SILENCE` (live only:
+    /// a replay lets go where the recording says).
+    fn expire_follows(&mut self, now: Instant) {
+        for i in 0..self.follows.len() {
+            if let Some(f) = self.follows[i]
+                && now.saturating_duration_since(f.last_sample) > TRACKER_SILENCE
+            {
+                tracing::info!(
+                    station = f.station,
+                    "no tracker sample for {TRACKER_SILENCE:?}: letting go"
+                );
+                self.unfollow(i);
             }
         }
     }
@@ -782,6 +821,20 @@ impl Sim {
                 .fetch_add(1, Ordering::Relaxed);
             return;
         };
+        if self.follows[i].is_some_and(|f| f.station != station) {
+            // Possible after a scene change: the start-up check only saw the first scene.
+            self.metrics
+                .tracker_samples_unbound_total
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        }
+        if !usable_target(&target) {
+            tracing::debug!(station, "tracker target is not a finite pose: dropped");
+            self.metrics
+                .tracker_samples_not_finite_total
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        }
         self.metrics
             .tracker_samples_applied_total
             .fetch_add(1, Ordering::Relaxed);
@@ -810,6 +863,7 @@ impl Sim {
                 f.station = station;
                 f.smoother.set_target(target);
                 f.received = received;
+                f.last_sample = Instant::now();
             }
             None => {
                 tracing::info!(
@@ -824,6 +878,7 @@ impl Sim {
                     station,
                     smoother,
                     received,
+                    last_sample: Instant::now(),
                 });
             }
         }
@@ -865,7 +920,21 @@ impl Sim {
                     .and_then(|s| World::new(&s).map_err(|e| e.to_string()));
                 match world {
                     Ok(world) => self.replace(world, Arc::new(*scene)),
-                    Err(e) => tracing::error!("the recording's scene does not build: {e}"),
+                    Err(e) => {
+                        // The rest of the recording was made in that world: it cannot be
+                        // replayed, and waiting for its generation would never end.
+                        let dropped = self.replay.as_ref().map_or(0, VecDeque::len);
+                        if let Some(queue) = self.replay.as_mut() {
+                            queue.clear();
+                        }
+                        self.paused = true;
+                        tracing::error!(
+                            step = self.world.step_count(),
+                            dropped,
+                            "the recording's scene does not build ({e}): the replay has ended \
+                             here, paused"
+                        );
+                    }
                 }
             }
             Input::Pose {
@@ -914,8 +983,11 @@ impl Sim {
                 target,
                 ..
             } => {
-                if let Some(i) = index(self, &container) {
-                    self.follow(i, station, target.to_pose(), None);
+                let target = target.to_pose();
+                if let Some(i) = index(self, &container)
+                    && usable_target(&target)
+                {
+                    self.follow(i, station, target, None);
                 }
             }
             Input::TrackerLost { container } => {
@@ -1057,5 +1129,231 @@ impl Sim {
             }
         }
         Ok(self.status())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DQuat, DVec3};
+
+    fn started(session: Session) -> (SimThread, SimHandle, Arc<Metrics>) {
+        let (scene, _) = crate::scenes::load("thesis").unwrap();
+        let world = World::new(&scene.to_scene().unwrap()).unwrap();
+        let metrics = Arc::new(Metrics::default());
+        let config = SimConfig {
+            rate: 1000,
+            stream_rate: 60,
+            smoothing_s: 0.04,
+        };
+        let (thread, handle) =
+            start(world, Arc::new(scene), config, metrics.clone(), session).unwrap();
+        (thread, handle, metrics)
+    }
+
+    fn sample(target: Pose) -> SimInput {
+        sample_from(1, target)
+    }
+
+    fn sample_from(station: u8, target: Pose) -> SimInput {
+        SimInput::Tracker {
+            station,
+            container: Some("cup".into()),
+            raw: RawPose {
+                position: DVec3::ZERO,
+                orientation: DQuat::IDENTITY,
+            },
+            target,
+            received: Instant::now(),
+        }
+    }
+
+    async fn cup(sim: &SimHandle) -> crate::state::ContainerState {
+        let state = sim.ask(|reply| SimInput::State { reply }).await.unwrap();
+        state
+            .containers
+            .into_iter()
+            .find(|c| c.id == "cup")
+            .unwrap()
+    }
+
+    #[tokio::test]
+    async fn a_target_that_is_not_finite_is_dropped_and_counted() {
+        let (thread, sim, metrics) = started(Session::Live(None));
+        let before = cup(&sim).await.pose.position;
+        let bad = [
+            Pose::new(DVec3::new(f64::INFINITY, 0.0, 0.0), DQuat::IDENTITY),
+            Pose::new(DVec3::new(f64::NAN, 0.0, 0.0), DQuat::IDENTITY),
+            Pose::new(DVec3::ZERO, DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0)),
+            Pose::new(DVec3::ZERO, DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
+        ];
+        for target in bad {
+            sim.send(sample(target)).unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let c = cup(&sim).await;
+        assert_eq!(c.pose.position, before, "the cup did not move");
+        assert!(c.pose.orientation.iter().all(|v| v.is_finite()));
+        assert_eq!(
+            metrics
+                .tracker_samples_not_finite_total
+                .load(Ordering::Relaxed),
+            4
+        );
+        assert_eq!(
+            metrics
+                .tracker_samples_applied_total
+                .load(Ordering::Relaxed),
+            0
+        );
+        // Not followed: the API may still move it.
+        let r = sim
+            .ask(|reply| SimInput::SetPose {
+                container: "cup".into(),
+                pose: Pose::new(DVec3::new(0.0, 0.3, 0.0), DQuat::IDENTITY),
+                slot: None,
+                reply,
+            })
+            .await;
+        assert_eq!(r, Ok(()));
+        // A good sample after them is followed.
+        sim.send(sample(Pose::new(
+            DVec3::new(0.1, 0.2, 0.0),
+            DQuat::IDENTITY,
+        )))
+        .unwrap();
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let p = cup(&sim).await.pose.position;
+        assert!(
+            (DVec3::from_array(p) - DVec3::new(0.1, 0.2, 0.0)).length() < 1e-3,
+            "{p:?}"
+        );
+        thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_followed_container_ignores_another_stations_samples() {
+        let (thread, sim, metrics) = started(Session::Live(None));
+        let one = DVec3::new(0.1, 0.2, 0.0);
+        let two = DVec3::new(-0.1, 0.1, 0.0);
+        for _ in 0..20 {
+            sim.send(sample_from(1, Pose::new(one, DQuat::IDENTITY)))
+                .unwrap();
+            sim.send(sample_from(2, Pose::new(two, DQuat::IDENTITY)))
+                .unwrap();
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let p = DVec3::from_array(cup(&sim).await.pose.position);
+        assert!((p - one).length() < 1e-3, "station 1 keeps it: {p}");
+        assert_eq!(
+            metrics
+                .tracker_samples_unbound_total
+                .load(Ordering::Relaxed),
+            20
+        );
+        thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_replay_whose_scene_does_not_build_ends_there_paused() {
+        let (mut broken, _) = crate::scenes::load("thesis").unwrap();
+        broken.dt = -1.0;
+        assert!(
+            broken
+                .to_scene()
+                .and_then(|s| World::new(&s).map_err(|e| e.to_string()))
+                .is_err()
+        );
+        let entry = |generation, step, input| Entry {
+            generation,
+            step,
+            ms: 0.0,
+            input,
+        };
+        let moved = PoseRec {
+            position: [0.0, 0.3, 0.0],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+        };
+        let pose = |generation, step| {
+            entry(
+                generation,
+                step,
+                Input::Pose {
+                    container: "cup".into(),
+                    pose: moved,
+                    by: "api".into(),
+                },
+            )
+        };
+        let entries = vec![
+            entry(1, 5, Input::Scene(Box::new(broken))),
+            pose(1, 8),
+            pose(2, 3),
+            entry(2, 10, Input::End),
+        ];
+        let (thread, sim, _) = started(Session::Replay(entries));
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let state = loop {
+            let state = sim.ask(|reply| SimInput::State { reply }).await.unwrap();
+            if state.paused {
+                break state;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the replay never ended: {}",
+                state.step
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        };
+        assert_eq!(
+            (state.generation, state.step),
+            (1, 5),
+            "it stopped at the scene"
+        );
+        let c = state.containers.iter().find(|c| c.id == "cup").unwrap();
+        assert_ne!(
+            c.pose.position, moved.position,
+            "nothing after it was applied"
+        );
+        thread.stop();
+    }
+
+    #[tokio::test]
+    async fn a_silent_station_lets_go_after_the_timeout_and_it_is_recorded() {
+        let path =
+            std::env::temp_dir().join(format!("pourlab-silence-{}.jsonl", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let (recorder, writer) = crate::record::start(&path).unwrap();
+        let (thread, sim, _) = started(Session::Live(Some(recorder)));
+        let set_pose = || {
+            sim.ask(|reply| SimInput::SetPose {
+                container: "cup".into(),
+                pose: Pose::new(DVec3::new(0.0, 0.3, 0.0), DQuat::IDENTITY),
+                slot: None,
+                reply,
+            })
+        };
+        let target = Pose::new(DVec3::new(0.1, 0.2, 0.0), DQuat::IDENTITY);
+        // Samples every 100 ms keep it followed past the timeout...
+        let start = Instant::now();
+        while start.elapsed() < TRACKER_SILENCE * 2 {
+            sim.send(sample(target)).unwrap();
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        assert!(matches!(set_pose().await, Err(SimError::Tracked { .. })));
+        // ...and silence lets go (no TrackerLost is ever sent here).
+        tokio::time::sleep(TRACKER_SILENCE + Duration::from_millis(200)).await;
+        assert_eq!(set_pose().await, Ok(()));
+        thread.stop();
+        drop(sim);
+        writer.finish();
+        let recording = crate::record::load(&path).unwrap();
+        let lost = recording
+            .entries
+            .iter()
+            .filter(|e| matches!(&e.input, Input::TrackerLost { container } if container == "cup"))
+            .count();
+        assert_eq!(lost, 1, "{:?}", recording.entries);
+        std::fs::remove_file(&path).unwrap();
     }
 }

@@ -1,9 +1,10 @@
 //! `GET /api/tracker` (open) and the calibration routes (`PUT` and the capture need the
 //! token). Owns their JSON and validation; changes the calibration in use and its file, never
 //! the world (the next sample simply lands elsewhere). The calibration can be read and set
-//! without a tracker attached (to prepare one); the capture needs a streaming tracker.
+//! without a tracker attached (to prepare one); the capture needs a streaming tracker (or a
+//! sample younger than [`CAPTURE_MAX_AGE`]).
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use axum::Json;
 use axum::body::Bytes;
@@ -62,10 +63,14 @@ pub struct CountsJson {
     pub dropped_by_driver: u64,
     /// Dropped because the world's input queue was full.
     pub dropped_busy: u64,
+    /// Dropped because the driver was not streaming when the bridge took them.
+    pub dropped_not_streaming: u64,
     /// Applied to the world.
     pub applied: u64,
-    /// For a container the scene lacks or cannot move.
+    /// For a container the scene lacks, cannot move, or that follows another station.
     pub unbound: u64,
+    /// Dropped because the calibrated target was not a finite pose.
+    pub not_finite: u64,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -101,13 +106,21 @@ fn pose_out(position: DVec3, orientation: glam::DQuat) -> PoseOut {
     }
 }
 
+fn state_name(state: &DriverState) -> &'static str {
+    match state {
+        DriverState::Disconnected => "disconnected",
+        DriverState::Initialising => "initialising",
+        DriverState::Streaming => "streaming",
+        DriverState::Error(_) => "error",
+    }
+}
+
 fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
     let st = view.status.get();
-    let (name, reason) = match &st.state {
-        DriverState::Disconnected => ("disconnected", None),
-        DriverState::Initialising => ("initialising", None),
-        DriverState::Streaming => ("streaming", None),
-        DriverState::Error(e) => ("error", Some(e.to_string())),
+    let name = state_name(&st.state);
+    let reason = match &st.state {
+        DriverState::Error(e) => Some(e.to_string()),
+        _ => None,
     };
     let m = &state.metrics;
     let applied = m.tracker_samples_applied_total.load(Relaxed);
@@ -136,8 +149,10 @@ fn detail(view: &TrackerView, state: &AppState) -> TrackerDetail {
             reconnects: st.reconnects,
             dropped_by_driver: st.dropped,
             dropped_busy: view.dropped_busy.load(Relaxed),
+            dropped_not_streaming: view.dropped_not_streaming.load(Relaxed),
             applied,
             unbound: m.tracker_samples_unbound_total.load(Relaxed),
+            not_finite: m.tracker_samples_not_finite_total.load(Relaxed),
         },
         latency_us: LatencyJson {
             mean: mean_s * 1e6,
@@ -212,6 +227,10 @@ pub struct CaptureBody {
     pub position: Option<[f64; 3]>,
 }
 
+/// Unless the driver streams, the capture refuses a sample older than this: it would
+/// calibrate against where the receiver was, not where it is.
+pub const CAPTURE_MAX_AGE: Duration = Duration::from_secs(1);
+
 /// "This is upright, here": from the station's last sample, tilts the calibration so the
 /// receiver's container is upright and moves it so the container is at `position`. Saved.
 #[utoipa::path(post, path = "/api/tracker/calibration/capture", tag = "tracker",
@@ -258,8 +277,25 @@ pub async fn capture(
             "no sample from station {station} yet: the tracker must stream first"
         )));
     };
+    let age = last.received.elapsed();
+    let driver = view.status.get().state;
+    if !matches!(driver, DriverState::Streaming) && age > CAPTURE_MAX_AGE {
+        return Err(ApiError::Conflict(format!(
+            "station {station}'s last sample is {:.1} s old and the tracker is not streaming \
+             ({}): capture while it streams",
+            age.as_secs_f64(),
+            state_name(&driver)
+        )));
+    }
     let raw: RawPose = last.raw;
     let calibration = state.calibration.get().capture(&raw, here);
+    // A far `position` gives a far offset: refuse what `PUT` (and the next start's load of
+    // the file) would refuse.
+    Calibration::from_json(&calibration.to_json()).map_err(|e| {
+        ApiError::Invalid(format!(
+            "position: the captured calibration is out of bounds ({e})"
+        ))
+    })?;
     install(&state, calibration).await?;
     Ok(Json(calibration.to_json()))
 }
