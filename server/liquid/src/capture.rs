@@ -8,8 +8,8 @@ use crate::events::ParticleEvent;
 use crate::geometry::Sphere;
 use glam::DVec3;
 
-/// How long a particle poured out of a container is ignored by that container: long enough
-/// to clear the rim it left from, short against the time to fall back into the same mouth.
+/// How long a particle poured out of a container is ignored by that container's mouth: long
+/// enough to clear the rim it left from, short against the time to fall back into the mouth.
 const RECAPTURE_GRACE_S: f64 = 0.05;
 /// A deflected particle restarts this far outside the wall, so that it does not hit the same
 /// face again from rounding.
@@ -62,9 +62,10 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
     let tests = &mut world.report.narrow_phase_tests;
     let mut best: Option<(f64, Hit)> = None;
     world.grid.for_each_near(a.min(b), a.max(b), |c| {
-        if in_grace && origin == c as u32 {
-            return;
-        }
+        // Liquid just poured from this container is not taken back by its mouth (2.19), but
+        // its walls still hold: skipping the whole container let poured liquid fall through
+        // a wall beneath the mouth (a flask's bulb) and join the liquid inside.
+        let mouth_open = !(in_grace && origin == c as u32);
         *tests += 1;
         let container = &containers[c];
         let a_local = container.pose_before.to_local(a);
@@ -77,7 +78,7 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
         for (r, region) in container.regions.regions().iter().enumerate() {
             let hit = match region.cavity.segment_entry(a_local, b_local) {
                 Some(entry) if entry.through_mouth && r == root => {
-                    Some((entry.t, Hit::Mouth { container: c }))
+                    mouth_open.then_some((entry.t, Hit::Mouth { container: c }))
                 }
                 Some(entry)
                     if entry.through_mouth
@@ -107,7 +108,7 @@ fn first_hit(world: &mut World, i: usize, a: DVec3, b: DVec3, end: f64) -> Optio
         }
         // Inside without crossing a face this step (the container jumped onto it): it is
         // in the liquid's space, so it joins the liquid.
-        if inside && best.as_ref().is_none_or(|(best_t, _)| 1.0 < *best_t) {
+        if inside && mouth_open && best.as_ref().is_none_or(|(best_t, _)| 1.0 < *best_t) {
             best = Some((1.0, Hit::Mouth { container: c }));
         }
     });

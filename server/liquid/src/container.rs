@@ -363,6 +363,21 @@ impl Container {
         self.pose.position.y + h
     }
 
+    /// What the mouth's level group, with `displaced_ml` more from a dipped container, holds
+    /// beyond its capacity (mL): liquid with nowhere to go but out, whatever the outflow law.
+    pub(crate) fn over_capacity_ml(&self, displaced_ml: f64) -> f64 {
+        let g = self.groups[self.root];
+        let (volume, capacity) = (0..self.region_ml.len())
+            .filter(|&k| !self.is_concave() || self.groups[k] == g)
+            .fold((displaced_ml, 0.0), |(v, c), k| {
+                (
+                    v + self.region_ml[k],
+                    c + self.regions.regions()[k].cavity.volume() * ML_PER_M3,
+                )
+            });
+        (volume - capacity).max(0.0)
+    }
+
     /// The level of the liquid at the mouth (the mouth region's), for the outflow law's head.
     pub(crate) fn mouth_level_world(&self) -> f64 {
         if self.is_concave() {

@@ -42,7 +42,12 @@ pub(crate) fn pour(world: &mut World, end: f64) {
                 let head = (surface_y - outflow_y).max(0.0);
                 let rate_ml_per_s =
                     weir_rate_m3_per_s(container, discharge_coefficient, gravity, head) * ML_PER_M3;
-                excess.min(rate_ml_per_s * world.dt)
+                // The level stops at the brim, so the head cannot grow with what lies beyond
+                // it: without this a brim-full cup under a tap would hold ever more. What is
+                // beyond the capacity overflows at once, the rest at the weir's rate.
+                (rate_ml_per_s * world.dt)
+                    .max(container.over_capacity_ml(displaced))
+                    .min(excess)
             }
         }
         .min(container.volume_ml);

@@ -65,7 +65,14 @@ proptest! {
         prop_assert!((cavity.volume_below(up, h) - v).abs() <= 1e-12 * cavity.volume());
         let h0 = lo + f * (hi - lo);
         let back = cavity.level_for_volume(up, cavity.volume_below(up, h0));
-        prop_assert!((back - h0).abs() <= 1e-9 * (hi - lo), "{back} vs {h0}");
+        // The level is as well defined as the volume allows: where the section is small (a
+        // pointed bottom, V ~ h³) a rounding of the volume moves the level by δV / area.
+        let area = cavity.section_area(up, h0);
+        let conditioned = 1e-12 * cavity.volume() / area.max(1e-300);
+        prop_assert!(
+            (back - h0).abs() <= 1e-9 * (hi - lo) + conditioned,
+            "{back} vs {h0} (section {area:e})"
+        );
     }
 
     #[test]

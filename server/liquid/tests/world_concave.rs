@@ -637,3 +637,40 @@ fn a_dipped_concave_container_displaces_all_its_regions_eq_2_12() {
     assert!(displaced > 1.0);
     assert_balanced(&world);
 }
+
+/// A tap overfilling a flask: what overflows the neck slides off the bulb's shoulder and falls
+/// (walls hold liquid poured from their own container too), so the flask spills what the tap
+/// gives, liquid in flight stays bounded, and no region holds more than it can.
+#[test]
+fn an_overflowing_flask_spills_off_its_bulb_at_the_taps_rate() {
+    let flask = Shape::VolumetricFlask {
+        bulb_radius: 0.04,
+        neck_radius: 0.012,
+        neck_height: 0.06,
+        segments: 16,
+    };
+    let s = scene(
+        vec![spec("flask", flask, DVec3::new(0.0, 0.5, 0.0), 0.0)],
+        vec![tap("tap", DVec3::new(0.0, 0.9, 0.0), 60.0)],
+        OutflowLaw::DEFAULT_WEIR,
+    );
+    let mut w = World::new(&s).unwrap();
+    let mut spilled_at_20_s = 0.0;
+    for step in 1..=30_000 {
+        w.step();
+        for r in w.containers()[0].region_states() {
+            assert!(r.volume_ml <= r.capacity_ml + 0.1, "step {step}: {r:?}");
+        }
+        if step == 20_000 {
+            spilled_at_20_s = w.ledger().spilled_ml;
+        }
+    }
+    let ledger = w.ledger();
+    assert!(ledger.in_flight_ml < 100.0, "{ledger:?}");
+    let spill_rate = (ledger.spilled_ml - spilled_at_20_s) / 10.0;
+    assert!(
+        (spill_rate - 60.0).abs() < 2.0,
+        "spills {spill_rate} mL/s of the tap's 60"
+    );
+    assert_balanced(&w);
+}

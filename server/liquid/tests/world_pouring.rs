@@ -188,3 +188,35 @@ fn pouring_from_cup_to_cup_moves_liquid_between_them() {
     );
     assert_balanced(&world);
 }
+
+/// The weir law's head stops at the brim, so what a tap adds to a brim-full cup beyond its
+/// capacity must overflow at once: the cup never holds more than it can, and spills what the
+/// tap gives.
+#[test]
+fn a_brim_full_cup_under_a_tap_overflows_at_the_taps_rate() {
+    let s = scene(
+        vec![cup("cup", DVec3::new(0.0, 0.5, 0.0), 0.0, true)],
+        vec![tap("tap", DVec3::new(0.0, 0.9, 0.0), 60.0)],
+        OutflowLaw::DEFAULT_WEIR,
+    );
+    let mut w = World::new(&s).unwrap();
+    let capacity = w.containers()[0].capacity_ml();
+    let mut spilled_at_20_s = 0.0;
+    for step in 1..=30_000 {
+        w.step();
+        // Less than one particle (0.1 mL) of carried remainder beyond the brim.
+        assert!(
+            w.containers()[0].volume_ml() <= capacity + 0.1,
+            "step {step}"
+        );
+        if step == 20_000 {
+            spilled_at_20_s = w.ledger().spilled_ml;
+        }
+    }
+    let spill_rate = (w.ledger().spilled_ml - spilled_at_20_s) / 10.0;
+    assert!(
+        (spill_rate - 60.0).abs() < 2.0,
+        "spills {spill_rate} mL/s of the tap's 60"
+    );
+    assert_balanced(&w);
+}
