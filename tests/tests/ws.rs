@@ -346,6 +346,16 @@ async fn a_stuck_client_slows_neither_the_world_nor_others() {
         )
         .await;
     assert_eq!(r.status, 204);
+    // Out of the stream: the hose lands on the ground (an emission and a landing per
+    // particle) instead of overflowing the cup, which would double the world's work.
+    let r = server
+        .send(
+            "PUT",
+            "/api/containers/cup/pose",
+            Some(r#"{"position": [0.35, 0, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204);
     let _stuck = client::connect(&server.ws_url(None)).await;
     let mut reader = client::connect(&server.ws_url(None)).await;
     hello(&mut reader).await;
