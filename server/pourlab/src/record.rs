@@ -142,6 +142,12 @@ impl RecorderThread {
     }
 }
 
+/// Most a recording grows to: a tracker sample's line is about 300 bytes, so this is more
+/// than a day of a 120 Hz tracker. Past it inputs are no longer recorded and the server says
+/// so once, so that no client can fill the disk through it; a replay of a recording cut there
+/// plays to the cut and runs on.
+pub const MAX_RECORDING_BYTES: u64 = 4 << 30;
+
 /// Creates `path` and starts writing to it. An existing file (say, the session of a server
 /// that crashed and was restarted) is first renamed aside to `NAME.<unix-seconds>` (or
 /// `NAME.<unix-seconds>.N` if that is taken), and the rename is logged: nothing is lost.
@@ -163,7 +169,7 @@ pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
     let thread = std::thread::Builder::new()
         .name("record".into())
         .spawn(move || {
-            if let Err(e) = write(&rx, BufWriter::new(file)) {
+            if let Err(e) = write(&rx, BufWriter::new(file), MAX_RECORDING_BYTES) {
                 tracing::error!(file = %shown, "recording stopped: {e}");
             }
         })
@@ -210,13 +216,27 @@ fn move_aside(path: &Path) -> anyhow::Result<Option<PathBuf>> {
     Ok(Some(aside))
 }
 
-fn write(rx: &Receiver<Entry>, mut out: impl Write) -> std::io::Result<()> {
-    while let Ok(entry) = rx.recv() {
-        serde_json::to_writer(&mut out, &entry)?;
-        out.write_all(b"\n")?;
-        for entry in rx.try_iter() {
-            serde_json::to_writer(&mut out, &entry)?;
+fn write(rx: &Receiver<Entry>, mut out: impl Write, limit_bytes: u64) -> std::io::Result<()> {
+    let mut written = 0u64;
+    let mut full = false;
+    while let Ok(first) = rx.recv() {
+        for entry in std::iter::once(first).chain(rx.try_iter()) {
+            // Past the limit the channel is still drained, so nothing piles up in memory.
+            if full {
+                continue;
+            }
+            let line = serde_json::to_vec(&entry)?;
+            if written + line.len() as u64 + 1 > limit_bytes {
+                full = true;
+                tracing::error!(
+                    limit_bytes,
+                    "the recording reached its size limit: later inputs are not recorded"
+                );
+                continue;
+            }
+            out.write_all(&line)?;
             out.write_all(b"\n")?;
+            written += line.len() as u64 + 1;
         }
         out.flush()?;
     }
@@ -277,6 +297,30 @@ pub fn load(path: &Path) -> anyhow::Result<Recording> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_recording_stops_at_its_size_limit_and_keeps_draining() {
+        let (tx, rx) = channel();
+        let entry = |step| Entry {
+            generation: 1,
+            step,
+            ms: 0.0,
+            input: Input::ClearPath {
+                container: "cup".into(),
+            },
+        };
+        let line = serde_json::to_vec(&entry(0)).unwrap().len() as u64 + 1;
+        for step in 0..100 {
+            tx.send(entry(step)).unwrap();
+        }
+        drop(tx);
+        let mut out = Vec::new();
+        write(&rx, &mut out, 10 * line).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(text.lines().count(), 10, "{text}");
+        assert!(rx.try_recv().is_err(), "the channel was drained");
+    }
+
     use super::*;
 
     #[test]
