@@ -173,11 +173,7 @@ export function applyFrame(state, buffer, now) {
       rec.max_volume_ml = dv.getFloat32(o + 32, true);
       rec.surface_y = dv.getFloat32(o + 36, true);
       rec.holder = dv.getUint16(o + 42, true);
-      const n = S < MAX_SURFACE ? S : MAX_SURFACE;
-      rec.surfaceCount = n;
-      const poly = rec.surface;
-      let p = o + 44;
-      for (let i = 0; i < n * 3; i++, p += 4) poly[i] = dv.getFloat32(p, true);
+      rec.surfaceCount = readPolygon(dv, o + 44, S, rec.surface);
     }
     o += 44 + S * 12;
     o = readRegions(dv, o, rec);
@@ -230,11 +226,7 @@ function readRegions(dv, o, rec) {
       reg.levelGroup = dv.getUint16(o + 8, true);
       reg.surfaceGroup = dv.getUint16(o + 10, true);
       reg.hasSurface = (dv.getUint8(o + 12) & 1) !== 0;
-      const n = S < MAX_SURFACE ? S : MAX_SURFACE;
-      reg.surfaceCount = n;
-      const poly = reg.surface;
-      let p = o + 16;
-      for (let i = 0; i < n * 3; i++, p += 4) poly[i] = dv.getFloat32(p, true);
+      reg.surfaceCount = readPolygon(dv, o + 16, S, reg.surface);
     }
     o += 16 + S * 12;
   }
@@ -293,3 +285,10 @@ export function ledgerObject(state) {
 }
 
 export { LEDGER_FIELDS };
+
+/** Reads `count` vertices (x, y, z float32) at `o` into `out`, at most MAX_SURFACE; returns how many. */
+function readPolygon(dv, o, count, out) {
+  const n = count < MAX_SURFACE ? count : MAX_SURFACE;
+  for (let i = 0, p = o; i < n * 3; i++, p += 4) out[i] = dv.getFloat32(p, true);
+  return n;
+}
