@@ -1,13 +1,15 @@
-//! Level queries (eq. 2.3) on the exact kernel and on look-up tables (thesis 2.1.4): time per
-//! `level_for_volume`, worst level error against the exact kernel, and table build time, for a
-//! small and a large container. Prints a markdown table. Run with
-//! `cargo bench -p liquid --bench level_query`.
+//! Level queries (eq. 2.3) on the exact kernel and on look-up tables (thesis 2.1.4). First the
+//! exact kernel against face count: build time, what a new orientation costs (`V_m` with `F`,
+//! then the level), a level at the same orientation, and the worst error against clipping the
+//! full mesh. Then the tables: time per `level_for_volume`, worst level error against the
+//! exact kernel and build time, for a small and a large container. Prints markdown tables. Run
+//! with `cargo bench -p liquid --bench level_query`.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use liquid::geometry::shapes::{cylinder, lathe};
+use liquid::geometry::shapes::{bowl, cylinder, lathe};
 use liquid::geometry::{Cavity, LevelBudget, LevelModel};
 
 /// Queries per timing run: many orientations and volumes, fixed and deterministic.
@@ -48,7 +50,102 @@ fn worst_error(cavity: &Cavity, queries: &[(DVec3, f64)], model: &LevelModel) ->
         .fold(0.0, f64::max)
 }
 
+/// Mean time per call of `run` over `count` calls, repeated for at least 300 ms.
+fn time_per_call(count: usize, mut run: impl FnMut(usize)) -> Duration {
+    (0..count).for_each(&mut run);
+    let mut passes = 0u32;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_millis(300) || passes < 3 {
+        (0..count).for_each(&mut run);
+        passes += 1;
+    }
+    start.elapsed() / (passes * count as u32)
+}
+
+/// Worst `|kernel − clipping|` over the queries' orientations: the volume below evenly spaced
+/// levels and the clipped volume at each solved level against its target, both over the
+/// capacity.
+fn error_against_clipping(cavity: &Cavity, queries: &[(DVec3, f64)]) -> (f64, f64) {
+    let capacity = cavity.volume();
+    let (mut volume, mut level) = (0.0f64, 0.0f64);
+    for &(up, v) in queries.iter().step_by(16) {
+        let (lo, hi) = cavity.height_range(up);
+        for k in 1..8 {
+            let h = lo + (hi - lo) * f64::from(k) / 8.0;
+            let error = cavity.volume_below(up, h) - cavity.clipped_volume_below(up, h);
+            volume = volume.max(error.abs() / capacity);
+        }
+        let error = cavity.clipped_volume_below(up, cavity.level_for_volume(up, v)) - v;
+        level = level.max(error.abs() / capacity);
+    }
+    (volume, level)
+}
+
+/// The exact kernel against face count (issue 13's bench for builds and level queries).
+fn exact_kernel_against_faces() {
+    println!(
+        "## The exact kernel against face count
+"
+    );
+    println!(
+        "| container | faces | build (mesh + choose) | new orientation: V_m and F | then its level | level, same orientation | error against clipping: volume, level (of capacity) |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let budget = LevelBudget {
+        relative: 0.005,
+        absolute_m: None,
+        exact_face_limit: liquid::geometry::EXACT_FACE_LIMIT,
+    };
+    let shapes: Vec<(String, Box<dyn Fn() -> Cavity>)> = [32u32, 256, 1024, 4096, 5000]
+        .into_iter()
+        .map(|n| {
+            let shape: Box<dyn Fn() -> Cavity> = Box::new(move || cylinder(0.04, 0.1, n).unwrap());
+            (format!("cylinder, {n} segments"), shape)
+        })
+        .chain([(
+            "bowl, 200 segments × 50 rings".to_string(),
+            Box::new(|| bowl(0.06, 0.05, 200, 50).unwrap()) as Box<dyn Fn() -> Cavity>,
+        )])
+        .collect();
+    for (name, shape) in shapes {
+        let start = Instant::now();
+        let cavity = shape();
+        let model = LevelModel::choose(&cavity, &budget);
+        let build = start.elapsed();
+        assert_eq!(model.method(), liquid::geometry::LevelMethod::Exact);
+        let qs = queries(&cavity);
+        let n = qs.len();
+        // A new orientation each call, as for a container moving every step.
+        let orientation = time_per_call(n, |k| {
+            let up = qs[k].0;
+            black_box(cavity.max_volume(black_box(up)));
+            black_box(cavity.outflow_point(up));
+        });
+        let step = time_per_call(n, |k| {
+            let (up, v) = qs[k];
+            black_box(cavity.max_volume(black_box(up)));
+            black_box(cavity.level_for_volume(up, black_box(v)));
+        });
+        let same_up = qs[0].0;
+        let level = time_per_call(n, |k| {
+            black_box(cavity.level_for_volume(same_up, black_box(qs[k].1)));
+        });
+        let (volume_error, level_error) = error_against_clipping(&cavity, &qs);
+        println!(
+            "| {name} | {} | {build:.2?} | {orientation:.2?} | {:.2?} | {level:.2?} | {volume_error:.1e}, {level_error:.1e} |",
+            cavity.triangles().len(),
+            step.saturating_sub(orientation),
+        );
+    }
+    println!();
+}
+
 fn main() {
+    exact_kernel_against_faces();
+    println!(
+        "## Tables against the exact kernel
+"
+    );
     let small = cylinder(0.04, 0.1, 4).unwrap();
     // A vase of revolution: 2,000 faces from 10 rings of 100 segments (pointed bottom).
     let profile: Vec<(f64, f64)> = (0..=10)
@@ -83,6 +180,7 @@ fn main() {
             let budget = LevelBudget {
                 relative: percent * 1e-2,
                 absolute_m: None,
+                exact_face_limit: 64,
             };
             let start = Instant::now();
             let chosen = LevelModel::choose(cavity, &budget);

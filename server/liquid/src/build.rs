@@ -4,7 +4,8 @@
 use crate::container::Container;
 use crate::geometry::MeshError;
 use crate::geometry::{
-    Cavity, LevelBudget, LevelModel, RegionError, RegionTree, concave_shapes, shapes,
+    Cavity, EXACT_FACE_LIMIT, LevelBudget, LevelModel, RegionError, RegionTree, concave_shapes,
+    shapes,
 };
 use crate::pose::Pose;
 use crate::scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
@@ -156,6 +157,7 @@ pub(crate) fn level_budget(scene: &Scene) -> LevelBudget {
     LevelBudget {
         relative: scene.level_error_budget_percent * 1e-2,
         absolute_m: scene.level_error_budget_mm.map(|mm| mm * 1e-3),
+        exact_face_limit: EXACT_FACE_LIMIT,
     }
 }
 

@@ -121,19 +121,15 @@ fn the_table_check_includes_v_m_near_horizontal() {
 
 #[test]
 fn an_ordinary_cup_builds_no_table_it_throws_away() {
-    let world = world_of(
-        Shape::Cylinder {
-            radius: 0.04,
-            height: 0.1,
-            segments: liquid::DEFAULT_SEGMENTS,
-        },
-        DQuat::IDENTITY,
-        0.0,
-    );
-    let cup = &world.containers()[0];
-    assert!(cup.cavity().triangles().len() > liquid::geometry::EXACT_FACE_LIMIT);
-    assert_eq!(cup.level_method(), LevelMethod::Exact);
-    let model = &cup.level_models()[0];
+    let cup = cylinder(0.04, 0.1, liquid::DEFAULT_SEGMENTS).unwrap();
+    let budget = liquid::geometry::LevelBudget {
+        relative: 0.005,
+        absolute_m: None,
+        exact_face_limit: 64,
+    };
+    assert!(cup.triangles().len() > budget.exact_face_limit);
+    let model = LevelModel::choose(&cup, &budget);
+    assert_eq!(model.method(), LevelMethod::Exact);
     assert_eq!(model.tables_built(), 0);
     // Each resolution was found over budget within the first few of its nodes.
     assert!(
@@ -144,11 +140,30 @@ fn an_ordinary_cup_builds_no_table_it_throws_away() {
 }
 
 #[test]
+fn a_scene_s_cup_within_the_face_limit_sweeps_no_table_node() {
+    let world = world_of(
+        Shape::Cylinder {
+            radius: 0.04,
+            height: 0.1,
+            segments: 4096,
+        },
+        DQuat::IDENTITY,
+        0.0,
+    );
+    let cup = &world.containers()[0];
+    assert!(cup.cavity().triangles().len() > 16_000);
+    assert_eq!(cup.level_method(), LevelMethod::Exact);
+    let model = &cup.level_models()[0];
+    assert_eq!((model.tables_built(), model.nodes_swept()), (0, 0));
+}
+
+#[test]
 fn a_table_chosen_is_the_only_one_built() {
     let cup = frustum(0.03, 0.05, 0.1, 100).unwrap();
     let budget = liquid::geometry::LevelBudget {
         relative: 0.03,
         absolute_m: None,
+        exact_face_limit: 64,
     };
     let model = LevelModel::choose(&cup, &budget);
     let LevelMethod::Table { directions, .. } = model.method() else {
@@ -174,6 +189,7 @@ fn an_absolute_cap_in_millimetres_still_applies() {
     let loose = liquid::geometry::LevelBudget {
         relative: 1.0,
         absolute_m: None,
+        exact_face_limit: 64,
     };
     let capped = liquid::geometry::LevelBudget {
         absolute_m: Some(3e-3),
@@ -205,20 +221,21 @@ proptest! {
         bottom in 0.2f64..1.0,
         height in 0.5f64..3.0,
     ) {
-        let shape = |scale: f64| Shape::Frustum {
-            bottom_radius: 0.04 * bottom * scale,
-            top_radius: 0.04 * scale,
-            height: 0.1 * height * scale,
-            segments,
+        let budget = liquid::geometry::LevelBudget {
+            relative: 0.005,
+            absolute_m: None,
+            exact_face_limit: 64,
+        };
+        let choose = |scale: f64| {
+            let cup = frustum(0.04 * bottom * scale, 0.04 * scale, 0.1 * height * scale, segments);
+            LevelModel::choose(&cup.unwrap(), &budget)
         };
         let scale = 2f64.powi(exponent);
-        let unit = world_of(shape(1.0), DQuat::IDENTITY, 0.0);
-        let scaled = world_of(shape(scale), DQuat::IDENTITY, 0.0);
-        let (unit, scaled) = (&unit.containers()[0], &scaled.containers()[0]);
-        prop_assert_eq!(unit.level_method(), scaled.level_method());
+        let (unit, scaled) = (choose(1.0), choose(scale));
+        prop_assert_eq!(unit.method(), scaled.method());
         prop_assert!(
-            (scaled.level_error_m() - unit.level_error_m() * scale).abs()
-                <= 1e-9 * unit.level_error_m() * scale
+            (scaled.measured_error_m() - unit.measured_error_m() * scale).abs()
+                <= 1e-9 * unit.measured_error_m() * scale
         );
     }
 }

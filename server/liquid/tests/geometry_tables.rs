@@ -1,15 +1,19 @@
-//! Look-up tables (thesis 2.1.4) and `LevelModel::choose`: the exact kernel for small meshes, a
-//! table within the error budget for large ones, monotone and exactly invertible interpolation,
+//! Look-up tables (thesis 2.1.4) and `LevelModel::choose`: the exact kernel within the face
+//! limit, a table within the error budget above it, monotone and exactly invertible interpolation,
 //! no seam in the direction map, and finite answers on bad input.
 
 use glam::DVec3;
 use liquid::geometry::shapes::{cylinder, frustum};
 use liquid::geometry::{LevelBudget, LevelMethod, LevelModel};
 
+/// Tables are tried above 64 faces here (the old limit), so that small meshes exercise them.
+const FACE_LIMIT: usize = 64;
+
 fn relative(fraction: f64) -> LevelBudget {
     LevelBudget {
         relative: fraction,
         absolute_m: None,
+        exact_face_limit: FACE_LIMIT,
     }
 }
 
@@ -48,7 +52,7 @@ fn choose_keeps_the_exact_kernel_for_small_meshes() {
 #[test]
 fn choose_builds_a_table_within_budget_for_large_meshes() {
     let cup = frustum(0.03, 0.05, 0.1, 100).unwrap();
-    assert!(cup.triangles().len() > 64);
+    assert!(cup.triangles().len() > FACE_LIMIT);
     let budget = 0.03;
     let model = LevelModel::choose(&cup, &relative(budget));
     assert!(

@@ -1,5 +1,6 @@
-//! Clipping: the cavity by the half-space `up · x <= h` (volume 2.4, section area, section
-//! polygon) and a segment by the face planes (capture through the mouth, 2.2.1).
+//! Clipping: the cavity by the half-space `up · x <= h` (the reference volume 2.4 and section
+//! area that the exact kernel of `orientation` is checked against, and the section polygon)
+//! and a segment by the face planes (capture through the mouth, 2.2.1).
 //!
 //! Volume is the divergence theorem over the clipped closed surface: each face clipped to the
 //! half-space contributes the signed tetrahedra of its fan to an apex `q` on the cutting plane.
@@ -9,13 +10,48 @@
 
 use glam::DVec3;
 
-use super::mesh::{Cavity, Extent};
+use super::mesh::Cavity;
+use super::orientation::Extent;
 use super::primitives::SegmentEntry;
 
 impl Cavity {
     /// Exact volume of the cavity where `up · x <= h` (eq. 2.4), clamped to `[0, volume]`
-    /// against rounding. Non-finite input gives 0 (or the full volume for `h = +∞`).
+    /// against rounding. Non-finite input gives 0 (or the full volume for `h = +∞`). The
+    /// exact kernel along `up` (prepared once per direction, see `orientation`).
     pub fn volume_below(&self, up: DVec3, h: f64) -> f64 {
+        if !up.is_finite() || h.is_nan() {
+            return 0.0;
+        }
+        self.along(up, |o| {
+            if h <= o.extent.lo {
+                0.0
+            } else if h >= o.extent.hi {
+                self.volume
+            } else {
+                o.measure(h - o.extent.lo).volume.clamp(0.0, self.volume)
+            }
+        })
+    }
+
+    /// Exact area of the cross-section `up · x = h` for a unit `up` (the derivative of
+    /// `volume_below`; at a horizontal face, the derivative from above). 0 outside the
+    /// height range.
+    pub fn section_area(&self, up: DVec3, h: f64) -> f64 {
+        if !up.is_finite() || !h.is_finite() || up.length_squared() == 0.0 {
+            return 0.0;
+        }
+        self.along(up, |o| {
+            if h < o.extent.lo || h >= o.extent.hi {
+                0.0
+            } else {
+                o.measure(h - o.extent.lo).slope.max(0.0)
+            }
+        })
+    }
+
+    /// [`Cavity::volume_below`] by clipping every face: the reference the exact kernel is
+    /// tested and benchmarked against.
+    pub fn clipped_volume_below(&self, up: DVec3, h: f64) -> f64 {
         let extent = self.extent(up);
         if !up.is_finite() || h.is_nan() || h <= extent.lo {
             0.0
@@ -26,9 +62,8 @@ impl Cavity {
         }
     }
 
-    /// Exact area of the cross-section `up · x = h` (the derivative of `volume_below`; at a
-    /// horizontal face, the derivative from above).
-    pub fn section_area(&self, up: DVec3, h: f64) -> f64 {
+    /// [`Cavity::section_area`] by clipping every face (the reference, as above).
+    pub fn clipped_section_area(&self, up: DVec3, h: f64) -> f64 {
         if !up.is_finite() || !h.is_finite() || up.length_squared() == 0.0 {
             return 0.0;
         }
@@ -40,7 +75,7 @@ impl Cavity {
     /// Works relative to the lowest vertex, with the apex straight above it on the plane: a
     /// small volume then comes out to full relative precision, because neither the plane's
     /// height nor the apex is rounded at the scale of the container's coordinates.
-    pub(super) fn clip_measure(&self, up: DVec3, h: f64, extent: &Extent) -> (f64, f64) {
+    fn clip_measure(&self, up: DVec3, h: f64, extent: &Extent) -> (f64, f64) {
         let origin = extent.lowest;
         let rise = h - extent.lo;
         let apex = rise / up.length_squared() * up;
@@ -177,62 +212,6 @@ impl Cavity {
             }
         }
         best.1
-    }
-}
-
-/// Faces prepared for many evaluations along one `up` (the level solve): each face's height
-/// span and, relative to the lowest vertex `o`, `det(a, b, c)` and `N = a×b + b×c + c×a`. A face
-/// wholly below the plane then contributes `det(a-q, b-q, c-q) = det - q · N` without being
-/// touched again; only the faces the plane cuts are clipped.
-#[derive(Default)]
-pub(super) struct Prepared {
-    bottom: Vec<f64>,
-    top: Vec<f64>,
-    det: Vec<f64>,
-    normal_sum: Vec<DVec3>,
-}
-
-impl Prepared {
-    pub fn prepare(&mut self, cavity: &Cavity, up: DVec3, extent: &Extent) {
-        self.bottom.clear();
-        self.top.clear();
-        self.det.clear();
-        self.normal_sum.clear();
-        for tri in &cavity.triangles {
-            let [a, b, c] = tri.map(|i| cavity.vertices[i as usize] - extent.lowest);
-            let (ha, hb, hc) = (up.dot(a), up.dot(b), up.dot(c));
-            self.bottom.push(ha.min(hb).min(hc));
-            self.top.push(ha.max(hb).max(hc));
-            self.det.push(a.dot(b.cross(c)));
-            self.normal_sum.push(a.cross(b) + b.cross(c) + c.cross(a));
-        }
-    }
-
-    /// Same as [`Cavity::clip_measure`] for the prepared `up`.
-    pub fn measure(&self, cavity: &Cavity, up: DVec3, h: f64, extent: &Extent) -> (f64, f64) {
-        let origin = extent.lowest;
-        let rise = h - extent.lo;
-        let apex = rise / up.length_squared() * up;
-        let (mut six_volume, mut twice_area) = (0.0, 0.0);
-        let mut normal_below = DVec3::ZERO;
-        for (f, tri) in cavity.triangles.iter().enumerate() {
-            if self.bottom[f] > rise {
-                continue;
-            }
-            if self.top[f] <= rise {
-                six_volume += self.det[f];
-                normal_below += self.normal_sum[f];
-                continue;
-            }
-            let r = tri.map(|i| cavity.vertices[i as usize] - origin);
-            let (v, a) = clip_face(*tri, r.map(|x| x - apex), r.map(|x| up.dot(x) - rise), up);
-            six_volume += v;
-            twice_area += a;
-        }
-        (
-            (six_volume - apex.dot(normal_below)) / 6.0,
-            0.5 * twice_area,
-        )
     }
 }
 

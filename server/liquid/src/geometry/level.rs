@@ -3,94 +3,45 @@
 
 use glam::DVec3;
 
-use std::cell::RefCell;
-
-use super::clip::Prepared;
 use super::mesh::Cavity;
+use super::orientation::Local;
 
-/// Iteration cap of the safeguarded Newton solve. Bisection alone halves the bracket 60 times
-/// before reaching rounding level, so this is never reached by a converging solve; it bounds
-/// the cost of one that stalls on rounding noise.
+/// Iteration cap of the safeguarded solve. Bisection alone halves the bracket 60 times before
+/// reaching rounding level, so this is never reached by a converging solve; it bounds the cost
+/// of one that stalls on rounding noise.
 const MAX_ITERATIONS: u32 = 100;
 /// Stop once a step is below this fraction of the height range: about the rounding noise of the
 /// volume itself (a few ulps of the volume divided by the section area).
 const LEVEL_TOLERANCE: f64 = 1e-15;
+/// Newton iterations on the local cubic per pass over the faces.
+const MODEL_ITERATIONS: u32 = 4;
 /// Mouth vertices this close to the lowest one (relative to the enclosing radius) tie for F.
 const OUTFLOW_TIE: f64 = 1e-12;
 
-thread_local! {
-    /// Per-thread scratch for the level solve: grows to the largest cavity once, then is
-    /// reused, so queries do not allocate after warm-up.
-    static PREPARED: RefCell<Prepared> = RefCell::new(Prepared::default());
-}
-
 impl Cavity {
     /// Exact inverse of `volume_below` (eq. 2.3); `v` is clamped to `[0, volume]` (NaN counts
-    /// as 0). Newton on V(h) - v with the section area as derivative, safeguarded by bisection
-    /// on the bracket `[hmin, hmax]` (Numerical Recipes' `rtsafe`), so it cannot diverge.
+    /// as 0). Each pass over the faces gives `V(h) − v` with its first three derivatives, so
+    /// the exact cubic of the piece around `h` (`orientation`); the step goes to that cubic's
+    /// root, safeguarded by bisection on the bracket `[hmin, hmax]` (Numerical Recipes'
+    /// `rtsafe` with the cubic in place of the tangent), so it cannot diverge. Once the root
+    /// lies in the piece of the last pass, one more pass confirms it.
     pub fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
-        let extent = self.extent(up);
-        let (lo, hi) = (extent.lo, extent.hi);
+        if !up.is_finite() {
+            return self.extent(up).lo;
+        }
         let v = if v.is_nan() { 0.0 } else { v.min(self.volume) };
-        if hi.is_nan() || lo.is_nan() || hi <= lo || v <= 0.0 {
-            return lo;
-        }
-        if v >= self.volume {
-            return hi;
-        }
-        // The solve evaluates V several times along one `up`: prepare the faces once.
-        PREPARED.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut prepared) => {
-                prepared.prepare(self, up, &extent);
-                self.solve_level(v, lo, hi, |h| prepared.measure(self, up, h, &extent))
+        self.along(up, |o| {
+            let (lo, hi) = (o.extent.lo, o.extent.hi);
+            if hi.is_nan() || lo.is_nan() || hi <= lo || v <= 0.0 {
+                return lo;
             }
-            Err(_) => self.solve_level(v, lo, hi, |h| self.clip_measure(up, h, &extent)),
+            if v >= self.volume {
+                return hi;
+            }
+            let rise = solve_level(v, hi - lo, self.volume, |rise| o.measure(rise));
+            lo + rise
         })
     }
-
-    /// The `rtsafe` iteration for `V(h) = v` on `(lo, hi)`, `measure` giving `(V, dV/dh)`.
-    fn solve_level(
-        &self,
-        v: f64,
-        lo: f64,
-        hi: f64,
-        mut measure: impl FnMut(f64) -> (f64, f64),
-    ) -> f64 {
-        let tolerance = LEVEL_TOLERANCE * (hi - lo);
-        let (mut a, mut b) = (lo, hi);
-        let mut h = lo + (hi - lo) * (v / self.volume);
-        let (mut step, mut last_step) = (hi - lo, hi - lo);
-        let (volume, mut slope) = measure(h);
-        let mut f = volume - v;
-        for _ in 0..MAX_ITERATIONS {
-            if f == 0.0 {
-                return h;
-            }
-            if f < 0.0 {
-                a = h;
-            } else {
-                b = h;
-            }
-            // Newton unless it would leave the bracket or is not halving the error fast enough.
-            let newton_leaves = ((h - b) * slope - f) * ((h - a) * slope - f) > 0.0;
-            if newton_leaves || 2.0 * f.abs() > (last_step * slope).abs() {
-                last_step = step;
-                step = 0.5 * (b - a);
-                h = a + step;
-            } else {
-                last_step = step;
-                step = f / slope;
-                h -= step;
-            }
-            if step.abs() <= tolerance {
-                return h.clamp(lo, hi);
-            }
-            let (volume, area) = measure(h);
-            (f, slope) = (volume - v, area);
-        }
-        h.clamp(lo, hi)
-    }
-
     /// Outflow point F (eq. 2.2): the lowest vertex of the mouth's boundary along `up` (the
     /// lowest point of a planar polygon is always on its boundary); among vertices within
     /// `1e-12 · r` of the lowest, the one with the lowest vertex index.
@@ -117,4 +68,62 @@ impl Cavity {
     pub fn max_volume(&self, up: DVec3) -> f64 {
         self.volume_below(up, up.dot(self.outflow_point(up)))
     }
+}
+
+/// The `rtsafe` iteration for `V(rise) = v` on `(0, height)`, `measure` giving `V` and its
+/// derivatives at a rise above the lowest vertex.
+fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local) -> f64 {
+    let tolerance = LEVEL_TOLERANCE * height;
+    let (mut a, mut b) = (0.0, height);
+    let mut h = height * (v / volume);
+    let (mut step, mut last_step) = (height, height);
+    for _ in 0..MAX_ITERATIONS {
+        let local = measure(h);
+        let f = local.volume - v;
+        if f == 0.0 {
+            return h;
+        }
+        if f < 0.0 {
+            a = h;
+        } else {
+            b = h;
+        }
+        let model = cubic_step(f, &local);
+        let inside = h + model > a && h + model < b;
+        // The cubic's root unless it leaves the bracket or is not halving the error fast enough.
+        if !inside || 2.0 * f.abs() > (last_step * local.slope).abs() {
+            last_step = step;
+            step = 0.5 * (b - a);
+            h = a + step;
+        } else {
+            last_step = step;
+            step = -model;
+            h += model;
+        }
+        if step.abs() <= tolerance {
+            break;
+        }
+    }
+    h.clamp(0.0, height)
+}
+
+/// The root nearest 0 of the local cubic `f + s δ + c δ²/2 + t δ³/6` (Newton from the tangent's
+/// root), or the tangent's root when the cubic turns down on the way; NaN without a slope.
+fn cubic_step(f: f64, local: &Local) -> f64 {
+    let (s, c, t) = (local.slope, local.curvature, local.third);
+    let newton = -f / s;
+    let mut d = newton;
+    for _ in 0..MODEL_ITERATIONS {
+        let g = f + d * (s + d * (0.5 * c + d * t / 6.0));
+        let dg = s + d * (c + 0.5 * d * t);
+        if dg.is_nan() || dg <= 0.0 {
+            return newton;
+        }
+        let next = d - g / dg;
+        if next == d {
+            break;
+        }
+        d = next;
+    }
+    if d.is_finite() { d } else { newton }
 }

@@ -9,14 +9,15 @@ use super::mesh::Cavity;
 use super::table::{Table, TableBuilder};
 use super::table_check::{LevelBudget, Measured, TableCheck};
 
-/// Containers with at most this many faces use the exact kernel. Measured by
-/// `benches/level_query.rs` (release, 2 shared cores): an exact `level_for_volume` costs about
-/// 1 µs at 16 faces and 4 µs at 64, affordable for a handful of containers at a 1 kHz step,
-/// and it grows linearly (about 0.1 ms at 2,000 faces) while a table query stays near 40 ns.
-/// Tables also converge slowly on few-faced containers: the volume-level relation has kinks
-/// wherever a face turns level, which a coarse direction grid smooths into millimetre errors
-/// (0.2 mm at best for a 16-face cup, even with 65 × 65 directions).
-pub const EXACT_FACE_LIMIT: usize = 64;
+/// Regions with at most this many faces use the exact kernel in a scene (the scene's
+/// [`LevelBudget::exact_face_limit`]): the "up to 20k faces", a 5,000-segment
+/// cylinder. The exact kernel costs one pass over the mesh per new orientation and a few
+/// streaming passes per level (`benches/level_query.rs` prints the figures against face
+/// count), nothing for a container at rest, and no build time; a table's build and check cost
+/// seconds at these sizes, and tables converge slowly on few-faced containers (the
+/// volume-level relation has kinks wherever a face turns level, which a coarse direction grid
+/// smooths into millimetre errors: 0.2 mm at best for a 16-face cup at 65 × 65 directions).
+pub const EXACT_FACE_LIMIT: usize = 20_000;
 
 /// Table resolutions tried by [`LevelModel::choose`], coarse to fine: (grid side, levels).
 /// Direction spacing dominates the error (more levels beyond 65 barely help); the finest builds
@@ -68,12 +69,13 @@ impl LevelModel {
         }
     }
 
-    /// The cheapest method whose measured errors are within `budget`. Each resolution, coarse
-    /// to fine, is checked on the nodes around the check's directions only, up to its first
-    /// sample over budget; only the one that passes is swept whole. None passing, or few faces,
-    /// gives the exact kernel and builds no table.
+    /// The exact kernel for a region within the budget's face limit; above it, the cheapest
+    /// table whose measured errors are within `budget`. Each resolution, coarse to fine, is
+    /// checked on the nodes around the check's directions only, up to its first sample over
+    /// budget; only the one that passes is swept whole. None passing gives the exact kernel and
+    /// builds no table.
     pub fn choose(cavity: &Cavity, budget: &LevelBudget) -> LevelModel {
-        if cavity.triangles().len() <= EXACT_FACE_LIMIT {
+        if cavity.triangles().len() <= budget.exact_face_limit {
             return LevelModel::exact();
         }
         let mut check = TableCheck::new(cavity);

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use super::mesh_error::MeshError;
+use super::orientation::{Extent, Orientation, OrientationCache};
 use super::primitives::{Mouth, Plane, Sphere};
 
 /// Area below which a face counts as degenerate, relative to the squared mesh size: far below any
@@ -34,6 +35,8 @@ pub struct Cavity {
     pub(super) triangles: Vec<[u32; 3]>,
     pub(super) is_mouth: Vec<bool>,
     pub(super) planes: Vec<Plane>,
+    /// Each face's outward normal times its area, for the exact kernel.
+    pub(super) area_vectors: Vec<DVec3>,
     pub(super) facets: Vec<Facet>,
     pub(super) facet_faces: Vec<u32>,
     pub(super) volume: f64,
@@ -42,6 +45,8 @@ pub struct Cavity {
     pub(super) mouth: Mouth,
     /// Length scale for tolerances: the enclosing sphere's radius.
     pub(super) scale: f64,
+    /// The last orientation the exact kernel was prepared for.
+    pub(super) orientation: OrientationCache,
 }
 
 impl Cavity {
@@ -99,11 +104,19 @@ impl Cavity {
             check_convex(&vertices, &planes, &facets, &facet_faces, size)?;
         }
         let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
+        let area_vectors = triangles
+            .iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|i| vertices[i as usize]);
+                0.5 * (b - a).cross(c - a)
+            })
+            .collect();
         Ok(Cavity {
             vertices,
             triangles,
             is_mouth,
             planes,
+            area_vectors,
             facets,
             facet_faces,
             volume,
@@ -111,6 +124,7 @@ impl Cavity {
             scale: sphere.radius,
             sphere,
             mouth,
+            orientation: OrientationCache::default(),
         })
     }
 
@@ -149,8 +163,40 @@ impl Cavity {
     /// Min and max of `up · v` over the vertices. `up` is a unit vector in the local frame.
     /// A non-finite `up` gives `(0, 0)`.
     pub fn height_range(&self, up: DVec3) -> (f64, f64) {
-        let extent = self.extent(up);
+        let extent = self.lowest_and_range(up);
         (extent.lo, extent.hi)
+    }
+
+    /// The lowest vertex along `up` (the first of those tied).
+    pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
+        self.lowest_and_range(up).lowest
+    }
+
+    /// [`Cavity::extent`], from the exact kernel's orientation when `up` is finite (which it
+    /// prepares, so a query along it next costs no more pass).
+    fn lowest_and_range(&self, up: DVec3) -> Extent {
+        if up.is_finite() {
+            self.along(up, |o| o.extent)
+        } else {
+            self.extent(up)
+        }
+    }
+
+    /// Runs `query` on the cavity prepared along finite `up` for the exact kernel: the cached
+    /// orientation when the last query was along the same `up`, else after one pass over the
+    /// mesh. The answer is a function of `up` alone, whichever way it was prepared.
+    pub(super) fn along<R>(&self, up: DVec3, query: impl FnOnce(&Orientation) -> R) -> R {
+        let prepare = |o: &mut Orientation| {
+            let (vertices, triangles) = (&self.vertices, &self.triangles);
+            o.prepare(vertices, triangles, &self.area_vectors, self.extent(up), up);
+        };
+        self.orientation.with(up, prepare, query)
+    }
+
+    /// How many times the exact kernel has prepared this cavity for a new orientation (one
+    /// pass over the mesh each): what a container costs beyond its queries' streaming passes.
+    pub fn orientation_passes(&self) -> u64 {
+        self.orientation.passes()
     }
 
     /// The height range along `up` and the lowest vertex, which the clipper uses as its origin.
@@ -177,15 +223,6 @@ impl Cavity {
         }
         extent
     }
-}
-
-/// Heights of a cavity along one `up`.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Extent {
-    pub lo: f64,
-    pub hi: f64,
-    /// A vertex at height `lo`.
-    pub lowest: DVec3,
 }
 
 fn bounds(vertices: &[DVec3]) -> (DVec3, DVec3) {

@@ -2,8 +2,10 @@
 //! per-container choice between the exact kernel and a look-up table (thesis 2.1.4).
 //!
 //! - [`mesh`]: validation of a cavity mesh and everything precomputed from it.
-//! - [`clip`]: clipping the cavity by a half-space (volume 2.4, section area, section polygon)
-//!   and a segment by the faces (capture, 2.2.1).
+//! - [`clip`]: clipping the cavity by a half-space (the reference volume and section area,
+//!   the section polygon) and a segment by the faces (capture, 2.2.1).
+//! - [`orientation`]: the exact kernel along one up direction: one pass prepares it, then the
+//!   volume below any level (2.4) and its derivatives stream over the faces without clipping.
 //! - [`level`]: the level for a volume (2.3), the outflow point (2.2) and the maximum volume.
 //! - [`shapes`]: built-in containers.
 //! - [`level_model`]: [`LevelModel`], the choice between the exact kernel and a table;
@@ -22,6 +24,7 @@ mod level;
 mod level_model;
 mod mesh;
 mod mesh_error;
+mod orientation;
 mod primitives;
 pub mod regions;
 pub mod shapes;

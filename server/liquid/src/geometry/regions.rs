@@ -319,12 +319,12 @@ impl RegionTree {
         self.region_containing(p).is_some()
     }
 
-    /// Lowest point of the whole cavity along `up` (a vertex).
+    /// Lowest point of the whole cavity along `up` (a vertex: the first of those tied, in
+    /// region order), from the regions' orientations for the exact kernel.
     pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
-        self.regions
-            .iter()
-            .flat_map(|r| r.cavity.vertices().iter().copied())
-            .min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)))
+        let lowest = self.regions.iter().map(|r| r.cavity.lowest_vertex(up));
+        lowest
+            .reduce(|a, b| if up.dot(b) < up.dot(a) { b } else { a })
             .unwrap_or(DVec3::ZERO)
     }
 

@@ -12,7 +12,8 @@ use glam::DVec3;
 use super::mesh::Cavity;
 use super::table::TableBuilder;
 
-/// How closely a table must follow the exact kernel for a container to use it.
+/// When a table may stand in for the exact kernel: only for a region with more faces than the
+/// exact kernel is given (what it costs grows with them), and only within the error budget.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LevelBudget {
     /// Largest level error as a fraction of the cavity's height along the up direction, and
@@ -20,6 +21,9 @@ pub struct LevelBudget {
     pub relative: f64,
     /// Largest level error in metres, when the scene gives one.
     pub absolute_m: Option<f64>,
+    /// Regions with at most this many faces use the exact kernel and build no table
+    /// (scenes: [`EXACT_FACE_LIMIT`](super::EXACT_FACE_LIMIT)).
+    pub exact_face_limit: usize,
 }
 
 /// A table's worst errors over the check (or, for one over budget, up to the first sample

@@ -1,0 +1,214 @@
+//! The exact kernel along one up direction (eqs. 2.3-2.4 without clipping): a cavity's heights
+//! along `up` ([`Extent`]), what one pass over the mesh prepares for an orientation, the volume
+//! below any level (with its first three derivatives) from it in one streaming pass, and the
+//! cache that keeps the last orientation so that a container at rest prepares nothing. Owns no
+//! mesh (`Cavity` hands it its vertices and faces), no solve (`level`'s) and no clipping
+//! (`clip`'s, which stays the reference).
+//!
+//! Divergence theorem with the apex `q` on the cutting plane: the cap contributes nothing, and
+//! a face with area vector `m` (outward, `|m|` its area) whose fraction `φ` of area lies below
+//! the plane contributes `φ m · (a − q) / 3`, `a` any of its points. `φ` depends on the face's
+//! three vertex heights only: with them sorted `y0 ≤ y1 ≤ y2`, it is
+//! `(h − y0)² / ((y1 − y0)(y2 − y0))` up to `y1` and `1 − (y2 − h)² / ((y2 − y0)(y2 − y1))`
+//! above (evaluated without cancellation, see [`Span`]), a quadratic in `h` on each side, so
+//! `V(h)` is a piecewise cubic with breakpoints at the vertex heights. The section area follows from the clipped surface being closed:
+//! `A = −Σ φ m · up`. Horizontal faces are steps of `φ` (0 below, 1 from their height up) and
+//! need no special case; nor do vertices on the plane or non-convex cavities.
+
+use std::sync::Mutex;
+
+use glam::DVec3;
+
+/// Heights of a cavity along one `up`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Extent {
+    pub lo: f64,
+    pub hi: f64,
+    /// A vertex at height `lo`.
+    pub lowest: DVec3,
+}
+
+/// One face along one up direction, heights relative to the cavity's lowest vertex.
+#[derive(Clone, Copy, Debug, Default)]
+struct Span {
+    y0: f64,
+    y1: f64,
+    y2: f64,
+    /// `1 / ((y1 − y0)(y2 − y0))` and `1 / ((y2 − y0)(y2 − y1))`; 0 where that part is empty
+    /// (never read there).
+    k_low: f64,
+    k_high: f64,
+    /// `φ` at `y1`, `(y1 − y0) / (y2 − y0)`: above `y1`, `φ` is this plus
+    /// `(h − y1)(2 (y2 − y1) − (h − y1)) · k_high`, a sum of non-negative terms that keeps a
+    /// small `φ` precise where `1 − (y2 − h)² · k_high` would cancel.
+    at_middle: f64,
+    /// Area vector · up.
+    u: f64,
+    /// Area vector · (the face's lowest vertex − the cavity's lowest vertex): exactly 0 for a
+    /// face through the lowest vertex, so small volumes keep their relative precision.
+    w: f64,
+}
+
+/// The volume below a level and its derivatives along `h` (m³, m², m, 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Local {
+    pub volume: f64,
+    /// `dV/dh`: the section area for a unit `up`.
+    pub slope: f64,
+    pub curvature: f64,
+    pub third: f64,
+}
+
+/// A cavity prepared along one up direction: one pass over the vertices and faces.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Orientation {
+    /// The direction prepared for, bit for bit; `None` before the first.
+    up: Option<[u64; 3]>,
+    pub extent: Extent,
+    inverse_length_squared: f64,
+    heights: Vec<f64>,
+    spans: Vec<Span>,
+    /// Orientations prepared into this cache so far.
+    passes: u64,
+}
+
+impl Orientation {
+    fn prepared_for(&self, up: DVec3) -> bool {
+        self.up == Some(up.to_array().map(f64::to_bits))
+    }
+
+    /// Prepares for finite `up`: the extent, every vertex's height above the lowest and every
+    /// face's span. Reuses the buffers, so it allocates only while they grow.
+    pub fn prepare(
+        &mut self,
+        vertices: &[DVec3],
+        triangles: &[[u32; 3]],
+        area_vectors: &[DVec3],
+        extent: Extent,
+        up: DVec3,
+    ) {
+        let origin = extent.lowest;
+        self.up = Some(up.to_array().map(f64::to_bits));
+        self.passes += 1;
+        self.extent = extent;
+        self.inverse_length_squared = 1.0 / up.length_squared();
+        self.heights.clear();
+        self.heights
+            .extend(vertices.iter().map(|v| up.dot(*v - origin)));
+        self.spans.clear();
+        let heights = &self.heights;
+        self.spans
+            .extend(triangles.iter().zip(area_vectors).map(|(tri, m)| {
+                let mut y = tri.map(|i| (heights[i as usize], i));
+                if y[0].0 > y[1].0 {
+                    y.swap(0, 1);
+                }
+                if y[1].0 > y[2].0 {
+                    y.swap(1, 2);
+                }
+                if y[0].0 > y[1].0 {
+                    y.swap(0, 1);
+                }
+                let [(y0, lowest), (y1, _), (y2, _)] = y;
+                let inverse = |a: f64, b: f64| if a > 0.0 { 1.0 / (a * b) } else { 0.0 };
+                Span {
+                    y0,
+                    y1,
+                    y2,
+                    k_low: inverse(y1 - y0, y2 - y0),
+                    k_high: inverse(y2 - y1, y2 - y0),
+                    at_middle: if y2 > y0 { (y1 - y0) / (y2 - y0) } else { 0.0 },
+                    u: m.dot(up),
+                    w: m.dot(vertices[lowest as usize] - origin),
+                }
+            }));
+    }
+
+    /// The volume below `rise` above the lowest vertex, and its derivatives: one pass over the
+    /// faces, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
+    /// `curvature` and `third` are that cubic's.
+    pub fn measure(&self, rise: f64) -> Local {
+        // Σ φ w, Σ φ u and the first two derivatives of Σ φ u.
+        let (mut sw, mut su, mut du, mut ddu) = (0.0, 0.0, 0.0, 0.0);
+        for s in &self.spans {
+            if rise < s.y0 {
+                continue;
+            }
+            if rise >= s.y2 {
+                sw += s.w;
+                su += s.u;
+            } else if rise < s.y1 {
+                let t = rise - s.y0;
+                let phi = t * t * s.k_low;
+                sw += phi * s.w;
+                su += phi * s.u;
+                du += 2.0 * t * s.k_low * s.u;
+                ddu += 2.0 * s.k_low * s.u;
+            } else {
+                let (t, width) = (rise - s.y1, s.y2 - s.y1);
+                let phi = s.at_middle + t * (2.0 * width - t) * s.k_high;
+                sw += phi * s.w;
+                su += phi * s.u;
+                du += 2.0 * (width - t) * s.k_high * s.u;
+                ddu -= 2.0 * s.k_high * s.u;
+            }
+        }
+        let scale = self.inverse_length_squared;
+        Local {
+            volume: (sw - rise * scale * su) / 3.0,
+            slope: -su * scale,
+            curvature: -du * scale,
+            third: -ddu * scale,
+        }
+    }
+}
+
+/// The last orientation a cavity was prepared for. Behind a lock so that queries stay `&self`
+/// and cavities stay `Sync`; a query that finds it taken (another thread, or a query inside a
+/// query) prepares a private copy instead, with the same result.
+#[derive(Default)]
+pub(super) struct OrientationCache(Mutex<Orientation>);
+
+impl Clone for OrientationCache {
+    fn clone(&self) -> OrientationCache {
+        match self.0.try_lock() {
+            Ok(o) => OrientationCache(Mutex::new(o.clone())),
+            Err(_) => OrientationCache::default(),
+        }
+    }
+}
+
+impl std::fmt::Debug for OrientationCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("OrientationCache")
+    }
+}
+
+impl OrientationCache {
+    /// `query` on the orientation along `up`, prepared by `prepare` unless it already is.
+    pub fn with<R>(
+        &self,
+        up: DVec3,
+        prepare: impl FnOnce(&mut Orientation),
+        query: impl FnOnce(&Orientation) -> R,
+    ) -> R {
+        match self.0.try_lock() {
+            Ok(mut cached) => {
+                if !cached.prepared_for(up) {
+                    prepare(&mut cached);
+                }
+                query(&cached)
+            }
+            Err(_) => {
+                let mut private = Orientation::default();
+                prepare(&mut private);
+                query(&private)
+            }
+        }
+    }
+
+    /// Orientations prepared into this cache so far.
+    pub fn passes(&self) -> u64 {
+        self.0.lock().map_or(0, |o| o.passes)
+    }
+}
