@@ -9,6 +9,7 @@ use glam::DVec3;
 use super::mesh_error::MeshError;
 use super::orientation::{Extent, Orientation, OrientationCache};
 use super::primitives::{Mouth, Plane, Sphere};
+use super::vertex_runs::VertexRuns;
 
 /// Area below which a face counts as degenerate, relative to the squared mesh size: far below any
 /// face a real tessellation produces, far above rounding noise.
@@ -37,6 +38,8 @@ pub struct Cavity {
     pub(super) planes: Vec<Plane>,
     /// Each face's outward normal times its area, for the exact kernel.
     pub(super) area_vectors: Vec<DVec3>,
+    /// The vertices in runs, for convexity checks.
+    pub(super) runs: VertexRuns,
     pub(super) facets: Vec<Facet>,
     pub(super) facet_faces: Vec<u32>,
     pub(super) volume: f64,
@@ -100,8 +103,9 @@ impl Cavity {
         let mouth = mouth_polygon(&vertices, &triangles, &mouth_faces, &mut is_mouth, size)?;
 
         let (facets, facet_faces) = group_facets(&planes, &is_mouth, &mouth, size);
+        let runs = VertexRuns::new(&vertices);
         if require_convex {
-            check_convex(&vertices, &planes, &facets, &facet_faces, size)?;
+            check_convex(&vertices, &runs, &planes, &facets, &facet_faces, size)?;
         }
         let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
         let area_vectors = triangles
@@ -117,6 +121,7 @@ impl Cavity {
             is_mouth,
             planes,
             area_vectors,
+            runs,
             facets,
             facet_faces,
             volume,
@@ -406,9 +411,10 @@ fn face_area(vertices: &[DVec3], tri: [u32; 3]) -> f64 {
 }
 
 /// Every vertex on or behind every face plane. Coplanar faces are tested once, as their group;
-/// the cost is vertices × distinct planes, paid once at load.
+/// runs of vertices wholly behind a plane are skipped ([`VertexRuns`]), paid once at load.
 fn check_convex(
     vertices: &[DVec3],
+    runs: &VertexRuns,
     planes: &[Plane],
     facets: &[Facet],
     facet_faces: &[u32],
@@ -419,9 +425,9 @@ fn check_convex(
         // A group's faces share its plane to within the tolerance: its first face stands for all.
         let face = facet_faces[facet.faces.start];
         let plane = planes[face as usize];
-        let distance = |v: &DVec3| plane.normal.dot(*v) - plane.offset;
-        if let Some(vertex) = vertices.iter().position(|v| distance(v) > tolerance) {
-            let distance = distance(&vertices[vertex]);
+        if let Some((vertex, distance)) =
+            runs.first_beyond(vertices, plane.normal, plane.offset, tolerance)
+        {
             return Err(MeshError::NotConvex {
                 face,
                 vertex: vertex as u32,

@@ -12,7 +12,8 @@
 //!   [`table`] holds the look-up tables, [`kernel`] sweeps one direction's levels to build
 //!   them and [`table_check`] checks a table against the [`LevelBudget`].
 //! - [`regions`] and [`concave_shapes`]: concave cavities as trees of convex regions.
-//! - `primitives` (planes, spheres, the mouth) and `mesh_error`: the values they share.
+//! - `primitives` (planes, spheres, the mouth) and `mesh_error`: the values they share;
+//!   `vertex_runs`: the vertices in runs with spheres, for fast convexity checks.
 //!
 //! This file only declares and re-exports; the modules import each other directly, never
 //! through it, so that no import circle runs through the re-exports.
@@ -30,6 +31,7 @@ pub mod regions;
 pub mod shapes;
 mod table;
 mod table_check;
+mod vertex_runs;
 
 pub use level_model::{EXACT_FACE_LIMIT, LevelMethod, LevelModel};
 pub use mesh::Cavity;

@@ -346,16 +346,15 @@ fn check_convex(cavity: &Cavity) -> Result<(), MeshError> {
     let scale = cavity.bounding_sphere().radius;
     let tolerance = 1e-9 * 2.0 * scale;
     for (face, plane) in cavity.face_planes().iter().enumerate() {
-        let distance = |v: &DVec3| plane.normal.dot(*v) - plane.offset;
-        if let Some(vertex) = cavity
-            .vertices()
-            .iter()
-            .position(|v| distance(v) > tolerance)
-        {
+        let vertices = cavity.vertices();
+        let beyond = cavity
+            .runs
+            .first_beyond(vertices, plane.normal, plane.offset, tolerance);
+        if let Some((vertex, distance)) = beyond {
             return Err(MeshError::NotConvex {
                 face: face as u32,
                 vertex: vertex as u32,
-                distance: distance(&cavity.vertices()[vertex]),
+                distance,
             });
         }
     }
