@@ -85,7 +85,7 @@ mod tests {
             .map(|a| DVec3::new(a.cos(), 0.1 * (3.0 * a).sin(), a.sin()))
             .collect();
         let cloud: Vec<DVec3> = (0..1000)
-            .map(|k| f64::from(k))
+            .map(f64::from)
             .map(|k| DVec3::new((k * 1.7).sin(), (k * 2.3).cos(), (k * 0.37).sin()))
             .collect();
         for vertices in [ring, cloud] {
