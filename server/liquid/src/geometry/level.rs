@@ -13,8 +13,10 @@ const MAX_ITERATIONS: u32 = 100;
 /// Stop once a step is below this fraction of the height range: about the rounding noise of the
 /// volume itself (a few ulps of the volume divided by the section area).
 const LEVEL_TOLERANCE: f64 = 1e-15;
-/// Newton iterations on the local cubic per pass over the faces.
-const MODEL_ITERATIONS: u32 = 4;
+/// Newton iterations on the local cubic per pass over the faces, and the relative change of
+/// the step at which they have converged (quadratically, so the step is then good to rounding).
+const MODEL_ITERATIONS: u32 = 8;
+const MODEL_TOLERANCE: f64 = 1e-9;
 /// Mouth vertices this close to the lowest one (relative to the enclosing radius) tie for F.
 const OUTFLOW_TIE: f64 = 1e-12;
 
@@ -23,8 +25,8 @@ impl Cavity {
     /// as 0). Each pass over the faces gives `V(h) − v` with its first three derivatives, so
     /// the exact cubic of the piece around `h` (`orientation`); the step goes to that cubic's
     /// root, safeguarded by bisection on the bracket `[hmin, hmax]` (Numerical Recipes'
-    /// `rtsafe` with the cubic in place of the tangent), so it cannot diverge. Once the root
-    /// lies in the piece of the last pass, one more pass confirms it.
+    /// `rtsafe` with the cubic in place of the tangent), so it cannot diverge. Once the cubic's
+    /// root lies on the piece of the last pass (no vertex height between), it is the level.
     pub fn level_for_volume(&self, up: DVec3, v: f64) -> f64 {
         if !up.is_finite() {
             return self.extent(up).lo;
@@ -88,7 +90,13 @@ fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local)
         } else {
             b = h;
         }
-        let model = cubic_step(f, &local);
+        let (model, converged) = cubic_step(f, &local);
+        // On the piece of this pass the cubic is V itself: its root there is the level.
+        let (floor, ceiling) = local.piece;
+        let next = h + model;
+        if converged && next >= floor && next <= ceiling && next > a && next < b {
+            return next;
+        }
         let inside = h + model > a && h + model < b;
         // The cubic's root unless it leaves the bracket or is not halving the error fast enough.
         if !inside || 2.0 * f.abs() > (last_step * local.slope).abs() {
@@ -108,8 +116,9 @@ fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local)
 }
 
 /// The root nearest 0 of the local cubic `f + s δ + c δ²/2 + t δ³/6` (Newton from the tangent's
-/// root), or the tangent's root when the cubic turns down on the way; NaN without a slope.
-fn cubic_step(f: f64, local: &Local) -> f64 {
+/// root) and whether Newton converged on it; the tangent's root, not converged, when the cubic
+/// turns down on the way; NaN without a slope.
+fn cubic_step(f: f64, local: &Local) -> (f64, bool) {
     let (s, c, t) = (local.slope, local.curvature, local.third);
     let newton = -f / s;
     let mut d = newton;
@@ -117,13 +126,17 @@ fn cubic_step(f: f64, local: &Local) -> f64 {
         let g = f + d * (s + d * (0.5 * c + d * t / 6.0));
         let dg = s + d * (c + 0.5 * d * t);
         if dg.is_nan() || dg <= 0.0 {
-            return newton;
+            return (newton, false);
         }
         let next = d - g / dg;
-        if next == d {
-            break;
+        if (next - d).abs() <= MODEL_TOLERANCE * next.abs() {
+            return (next, next.is_finite());
         }
         d = next;
     }
-    if d.is_finite() { d } else { newton }
+    if d.is_finite() {
+        (d, false)
+    } else {
+        (newton, false)
+    }
 }

@@ -12,8 +12,8 @@
 //! `(h − y0)² / ((y1 − y0)(y2 − y0))` up to `y1` and `1 − (y2 − h)² / ((y2 − y0)(y2 − y1))`
 //! above (evaluated without cancellation, see [`Span`]), a quadratic in `h` on each side, so
 //! `V(h)` is a piecewise cubic with breakpoints at the vertex heights. The section area follows from the clipped surface being closed:
-//! `A = −Σ φ m · up`. Horizontal faces are steps of `φ` (0 below, 1 from their height up) and
-//! need no special case; nor do vertices on the plane or non-convex cavities.
+//! `A = −Σ φ m · up`. Horizontal faces are steps of `φ` (0 below, 1 from their height up), kept
+//! apart; vertices on the plane and non-convex cavities need no special case.
 
 use std::sync::Mutex;
 
@@ -28,13 +28,13 @@ pub(super) struct Extent {
     pub lowest: DVec3,
 }
 
-/// One face along one up direction, heights relative to the cavity's lowest vertex.
+/// One sloped face along one up direction, heights relative to the cavity's lowest vertex.
 #[derive(Clone, Copy, Debug, Default)]
 struct Span {
     y0: f64,
     y1: f64,
     y2: f64,
-    /// `1 / ((y1 − y0)(y2 − y0))` and `1 / ((y2 − y0)(y2 − y1))`; 0 where that part is empty
+    /// `1 / ((y1 − y0)(y2 − y0))` and `1 / ((y2 − y1)(y2 − y0))`; 0 where that part is empty
     /// (never read there).
     k_low: f64,
     k_high: f64,
@@ -49,6 +49,14 @@ struct Span {
     w: f64,
 }
 
+/// A horizontal face: `φ` steps from 0 to 1 at its height.
+#[derive(Clone, Copy, Debug, Default)]
+struct Flat {
+    y: f64,
+    u: f64,
+    w: f64,
+}
+
 /// The volume below a level and its derivatives along `h` (m³, m², m, 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Local {
@@ -57,6 +65,9 @@ pub(super) struct Local {
     pub slope: f64,
     pub curvature: f64,
     pub third: f64,
+    /// The piece around the level, `[highest vertex height at or below it, lowest above it]`
+    /// (in rise): on it `V` is exactly the cubic of the four numbers above.
+    pub piece: (f64, f64),
 }
 
 /// A cavity prepared along one up direction: one pass over the vertices and faces.
@@ -68,6 +79,7 @@ pub(super) struct Orientation {
     inverse_length_squared: f64,
     heights: Vec<f64>,
     spans: Vec<Span>,
+    flats: Vec<Flat>,
     /// Orientations prepared into this cache so far.
     passes: u64,
 }
@@ -96,32 +108,56 @@ impl Orientation {
         self.heights
             .extend(vertices.iter().map(|v| up.dot(*v - origin)));
         self.spans.clear();
-        let heights = &self.heights;
-        self.spans
-            .extend(triangles.iter().zip(area_vectors).map(|(tri, m)| {
-                let mut y = tri.map(|i| (heights[i as usize], i));
-                if y[0].0 > y[1].0 {
-                    y.swap(0, 1);
-                }
-                if y[1].0 > y[2].0 {
-                    y.swap(1, 2);
-                }
-                if y[0].0 > y[1].0 {
-                    y.swap(0, 1);
-                }
-                let [(y0, lowest), (y1, _), (y2, _)] = y;
-                let inverse = |a: f64, b: f64| if a > 0.0 { 1.0 / (a * b) } else { 0.0 };
-                Span {
-                    y0,
-                    y1,
-                    y2,
-                    k_low: inverse(y1 - y0, y2 - y0),
-                    k_high: inverse(y2 - y1, y2 - y0),
-                    at_middle: if y2 > y0 { (y1 - y0) / (y2 - y0) } else { 0.0 },
-                    u: m.dot(up),
-                    w: m.dot(vertices[lowest as usize] - origin),
-                }
-            }));
+        self.flats.clear();
+        for (tri, m) in triangles.iter().zip(area_vectors) {
+            let [i0, i1, i2] = tri.map(|i| i as usize);
+            let (a, b, c) = (self.heights[i0], self.heights[i1], self.heights[i2]);
+            // Sorted by comparisons (the heights are finite), which compile without branches.
+            let (low_ab, high_ab) = if a < b { (a, b) } else { (b, a) };
+            let y0 = if low_ab < c { low_ab } else { c };
+            let y2 = if high_ab > c { high_ab } else { c };
+            let below_c = if high_ab < c { high_ab } else { c };
+            let y1 = if low_ab > below_c { low_ab } else { below_c };
+            let lowest = if a == y0 {
+                i0
+            } else if b == y0 {
+                i1
+            } else {
+                i2
+            };
+            let (u, w) = (m.dot(up), m.dot(vertices[lowest] - origin));
+            if y2 == y0 {
+                self.flats.push(Flat { y: y0, u, w });
+                continue;
+            }
+            // The coefficients wait for the pass below, which does only the divisions, so that
+            // they overlap instead of each stalling its face's work.
+            self.spans.push(Span {
+                y0,
+                y1,
+                y2,
+                k_low: 0.0,
+                k_high: 0.0,
+                at_middle: 0.0,
+                u,
+                w,
+            });
+        }
+        for s in &mut self.spans {
+            let (low, high, width) = (s.y1 - s.y0, s.y2 - s.y1, s.y2 - s.y0);
+            // One division for the three coefficients where it cannot overflow.
+            let product = low * high * width;
+            (s.k_low, s.k_high, s.at_middle) = if product >= f64::MIN_POSITIVE {
+                let r = 1.0 / product;
+                (high * r, low * r, low * low * high * r)
+            } else if high > 0.0 && low > 0.0 {
+                (1.0 / (low * width), 1.0 / (high * width), low / width)
+            } else if low > 0.0 {
+                (1.0 / (low * width), 0.0, 1.0)
+            } else {
+                (0.0, 1.0 / (high * width), 0.0)
+            };
+        }
     }
 
     /// The volume below `rise` above the lowest vertex, and its derivatives: one pass over the
@@ -130,14 +166,27 @@ impl Orientation {
     pub fn measure(&self, rise: f64) -> Local {
         // Σ φ w, Σ φ u and the first two derivatives of Σ φ u.
         let (mut sw, mut su, mut du, mut ddu) = (0.0, 0.0, 0.0, 0.0);
+        let (mut floor, mut ceiling) = (0.0f64, f64::INFINITY);
+        for f in &self.flats {
+            if rise >= f.y {
+                sw += f.w;
+                su += f.u;
+                floor = max(floor, f.y);
+            } else {
+                ceiling = min(ceiling, f.y);
+            }
+        }
         for s in &self.spans {
             if rise < s.y0 {
+                ceiling = min(ceiling, s.y0);
                 continue;
             }
             if rise >= s.y2 {
                 sw += s.w;
                 su += s.u;
+                floor = max(floor, s.y2);
             } else if rise < s.y1 {
+                (floor, ceiling) = (max(floor, s.y0), min(ceiling, s.y1));
                 let t = rise - s.y0;
                 let phi = t * t * s.k_low;
                 sw += phi * s.w;
@@ -145,6 +194,7 @@ impl Orientation {
                 du += 2.0 * t * s.k_low * s.u;
                 ddu += 2.0 * s.k_low * s.u;
             } else {
+                (floor, ceiling) = (max(floor, s.y1), min(ceiling, s.y2));
                 let (t, width) = (rise - s.y1, s.y2 - s.y1);
                 let phi = s.at_middle + t * (2.0 * width - t) * s.k_high;
                 sw += phi * s.w;
@@ -159,8 +209,19 @@ impl Orientation {
             slope: -su * scale,
             curvature: -du * scale,
             third: -ddu * scale,
+            piece: (floor, ceiling),
         }
     }
+}
+
+/// The smaller and the larger of two finite numbers, by one comparison (`f64::min` and `max`
+/// also order NaN, which costs in the streaming pass).
+fn min(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+fn max(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
 }
 
 /// The last orientation a cavity was prepared for. Behind a lock so that queries stay `&self`
