@@ -50,16 +50,29 @@ fn worst_error(cavity: &Cavity, queries: &[(DVec3, f64)], model: &LevelModel) ->
         .fold(0.0, f64::max)
 }
 
-/// Mean time per call of `run` over `count` calls, repeated for at least 300 ms.
+/// This thread's time on a CPU (Linux's schedstat), or `None` elsewhere: on a shared machine
+/// wall-clock time also counts the other processes' turns.
+fn cpu_time() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let nanos = stat.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(nanos))
+}
+
+/// Mean CPU time (wall-clock time where there is no CPU clock) per call of `run` over `count`
+/// calls, repeated for at least 300 ms.
 fn time_per_call(count: usize, mut run: impl FnMut(usize)) -> Duration {
     (0..count).for_each(&mut run);
     let mut passes = 0u32;
-    let start = Instant::now();
+    let (start, cpu_start) = (Instant::now(), cpu_time());
     while start.elapsed() < Duration::from_millis(300) || passes < 3 {
         (0..count).for_each(&mut run);
         passes += 1;
     }
-    start.elapsed() / (passes * count as u32)
+    let spent = match (cpu_start, cpu_time()) {
+        (Some(a), Some(b)) => b.saturating_sub(a),
+        _ => start.elapsed(),
+    };
+    spent / (passes * count as u32)
 }
 
 /// Worst `|kernel − clipping|` over the queries' orientations: the volume below evenly spaced
@@ -83,10 +96,7 @@ fn error_against_clipping(cavity: &Cavity, queries: &[(DVec3, f64)]) -> (f64, f6
 
 /// The exact kernel against face count (issue 13's bench for builds and level queries).
 fn exact_kernel_against_faces() {
-    println!(
-        "## The exact kernel against face count
-"
-    );
+    println!("## The exact kernel against face count (CPU time per call)\n");
     println!(
         "| container | faces | build (mesh + choose) | new orientation: V_m and F | then its level | level, same orientation | error against clipping: volume, level (of capacity) |"
     );
@@ -96,16 +106,24 @@ fn exact_kernel_against_faces() {
         absolute_m: None,
         exact_face_limit: liquid::geometry::EXACT_FACE_LIMIT,
     };
-    let shapes: Vec<(String, Box<dyn Fn() -> Cavity>)> = [32u32, 256, 1024, 4096, 5000]
+    type Build = Box<dyn Fn() -> Cavity>;
+    let banded = [(0.035, 0.0), (0.04, 0.03), (0.042, 0.07), (0.043, 0.1)];
+    let shapes: Vec<(String, Build)> = [32u32, 256, 1024, 4096]
         .into_iter()
         .map(|n| {
-            let shape: Box<dyn Fn() -> Cavity> = Box::new(move || cylinder(0.04, 0.1, n).unwrap());
+            let shape: Build = Box::new(move || cylinder(0.04, 0.1, n).unwrap());
             (format!("cylinder, {n} segments"), shape)
         })
-        .chain([(
-            "bowl, 200 segments × 50 rings".to_string(),
-            Box::new(|| bowl(0.06, 0.05, 200, 50).unwrap()) as Box<dyn Fn() -> Cavity>,
-        )])
+        .chain([
+            (
+                "cup of 3 bands, 2,500 segments".to_string(),
+                Box::new(move || lathe(&banded, 2500).unwrap()) as Build,
+            ),
+            (
+                "bowl, 200 segments × 50 rings".to_string(),
+                Box::new(|| bowl(0.06, 0.05, 200, 50).unwrap()) as Build,
+            ),
+        ])
         .collect();
     for (name, shape) in shapes {
         let start = Instant::now();
@@ -142,10 +160,7 @@ fn exact_kernel_against_faces() {
 
 fn main() {
     exact_kernel_against_faces();
-    println!(
-        "## Tables against the exact kernel
-"
-    );
+    println!("## Tables against the exact kernel\n");
     let small = cylinder(0.04, 0.1, 4).unwrap();
     // A vase of revolution: 2,000 faces from 10 rings of 100 segments (pointed bottom).
     let profile: Vec<(f64, f64)> = (0..=10)

@@ -326,4 +326,90 @@ fn main() {
             pairs / tested.max(1e-9)
         );
     }
+    fine_mesh_rows();
+}
+
+/// Issue 13's two rows for the exact kernel at any resolution: building a scene with one
+/// 4,096-segment cylinder, and a 20,000-face cup (a lathe of 2,500 segments and three bands,
+/// one convex region) tilting a little every step, holding liquid it does not pour.
+fn fine_mesh_rows() {
+    // This thread's time on a CPU (Linux's schedstat): on a shared machine wall-clock time also
+    // counts the other processes' turns.
+    fn cpu_time() -> Option<Duration> {
+        let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+        Some(Duration::from_nanos(
+            stat.split_whitespace().next()?.parse().ok()?,
+        ))
+    }
+    // Wall-clock and CPU time (if known) of `run`, `times` over.
+    fn timed(times: u32, mut run: impl FnMut()) -> String {
+        let (start, cpu_start) = (Instant::now(), cpu_time());
+        (0..times).for_each(|_| run());
+        let wall = start.elapsed() / times;
+        match (cpu_start, cpu_time()) {
+            (Some(a), Some(b)) => {
+                format!("{:.1?} CPU, {wall:.1?} wall", b.saturating_sub(a) / times)
+            }
+            _ => format!("{wall:.1?} wall"),
+        }
+    }
+    println!("\n## The exact kernel on fine meshes (issue 13)\n");
+    println!("| what | measured | goal |");
+    println!("|---|---|---|");
+    let cup = |shape: Shape, volume_ml: f64| Scene {
+        containers: vec![ContainerSpec {
+            id: "cup".into(),
+            movable: true,
+            shape,
+            pose: Pose::new(DVec3::new(0.0, 0.5, 0.0), DQuat::IDENTITY),
+            volume_ml,
+            gas_tight_walls: false,
+        }],
+        ..Scene::default()
+    };
+    let cylinder = cup(
+        Shape::Cylinder {
+            radius: 0.04,
+            height: 0.1,
+            segments: 4096,
+        },
+        0.0,
+    );
+    let build = timed(5, || {
+        black_box(World::new(&cylinder).expect("bench scene is valid"));
+    });
+    let method = World::new(&cylinder).expect("valid").containers()[0].level_method();
+    println!(
+        "| building a scene with one 4,096-segment cylinder | {build} ({method:?}) | ≤ 100 ms, exact kernel |"
+    );
+    let profile = vec![(0.035, 0.0), (0.04, 0.03), (0.042, 0.07), (0.043, 0.1)];
+    let fine = cup(
+        Shape::Lathe {
+            profile,
+            segments: 2500,
+        },
+        200.0,
+    );
+    let mut world = World::new(&fine).expect("bench scene is valid");
+    let faces = world.containers()[0].cavity().triangles().len();
+    let mut step = 0u64;
+    let mut tilt_step = |world: &mut World| {
+        let theta = 10.0 * (step as f64 * 1e-3).sin();
+        step += 1;
+        let position = world.containers()[0].pose().position;
+        let pose = Pose::from_tilt_deg(position, theta, 0.0, 0.0);
+        world.set_pose(0, pose).expect("movable");
+        world.step();
+    };
+    for _ in 0..200 {
+        tilt_step(&mut world);
+    }
+    let per_step = timed(2_000, || tilt_step(&mut world));
+    let container = &world.containers()[0];
+    println!(
+        "| a {faces}-face container moving every step | {per_step} a step ({:?}; {:.1} of {:.1} mL held) | exact; ≤ 50 µs a step |",
+        container.level_method(),
+        container.volume_ml(),
+        200.0,
+    );
 }
