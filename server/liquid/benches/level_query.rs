@@ -126,10 +126,13 @@ fn exact_kernel_against_faces() {
         ])
         .collect();
     for (name, shape) in shapes {
-        let start = Instant::now();
+        let (start, cpu_start) = (Instant::now(), cpu_time());
         let cavity = shape();
         let model = LevelModel::choose(&cavity, &budget);
-        let build = start.elapsed();
+        let build = match (cpu_start, cpu_time()) {
+            (Some(a), Some(b)) => b.saturating_sub(a),
+            _ => start.elapsed(),
+        };
         assert_eq!(model.method(), liquid::geometry::LevelMethod::Exact);
         let qs = queries(&cavity);
         let n = qs.len();
