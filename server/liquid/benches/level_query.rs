@@ -126,13 +126,11 @@ fn exact_kernel_against_faces() {
         ])
         .collect();
     for (name, shape) in shapes {
-        let (start, cpu_start) = (Instant::now(), cpu_time());
+        let build = time_per_call(1, |_| {
+            black_box(LevelModel::choose(&shape(), &budget));
+        });
         let cavity = shape();
         let model = LevelModel::choose(&cavity, &budget);
-        let build = match (cpu_start, cpu_time()) {
-            (Some(a), Some(b)) => b.saturating_sub(a),
-            _ => start.elapsed(),
-        };
         assert_eq!(model.method(), liquid::geometry::LevelMethod::Exact);
         let qs = queries(&cavity);
         let n = qs.len();
