@@ -319,12 +319,12 @@ impl RegionTree {
         self.region_containing(p).is_some()
     }
 
-    /// Lowest point of the whole cavity along `up` (a vertex).
+    /// Lowest point of the whole cavity along `up` (a vertex: the first of those tied, in
+    /// region order), from the regions' orientations for the exact kernel.
     pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
-        self.regions
-            .iter()
-            .flat_map(|r| r.cavity.vertices().iter().copied())
-            .min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)))
+        let lowest = self.regions.iter().map(|r| r.cavity.lowest_vertex(up));
+        lowest
+            .reduce(|a, b| if up.dot(b) < up.dot(a) { b } else { a })
             .unwrap_or(DVec3::ZERO)
     }
 
@@ -346,16 +346,15 @@ fn check_convex(cavity: &Cavity) -> Result<(), MeshError> {
     let scale = cavity.bounding_sphere().radius;
     let tolerance = 1e-9 * 2.0 * scale;
     for (face, plane) in cavity.face_planes().iter().enumerate() {
-        let distance = |v: &DVec3| plane.normal.dot(*v) - plane.offset;
-        if let Some(vertex) = cavity
-            .vertices()
-            .iter()
-            .position(|v| distance(v) > tolerance)
-        {
+        let vertices = cavity.vertices();
+        let beyond = cavity
+            .runs
+            .first_beyond(vertices, plane.normal, plane.offset, tolerance);
+        if let Some((vertex, distance)) = beyond {
             return Err(MeshError::NotConvex {
                 face: face as u32,
                 vertex: vertex as u32,
-                distance: distance(&cavity.vertices()[vertex]),
+                distance,
             });
         }
     }
