@@ -10,6 +10,7 @@ use crate::pose::Pose;
 use crate::scene::{ContainerSpec, OutflowLaw, Scene, SceneError, Shape, SourceSpec};
 use crate::source::Source;
 use glam::DVec3;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// More containers than a classroom scene needs; the pairwise interaction test is quadratic.
 pub const MAX_CONTAINERS: usize = 256;
@@ -355,13 +356,26 @@ fn mesh_volume(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Result<f64, Region
     Ok(volume)
 }
 
+/// [`SceneError::Cancelled`] once `cancel` is set: the build's one cancellation point,
+/// looked at before each container's shape and before each region's level model (the costly
+/// part of a build), so that a cancelled build stops within one region's work.
+pub(crate) fn not_cancelled(cancel: &AtomicBool) -> Result<(), SceneError> {
+    if cancel.load(Ordering::Relaxed) {
+        Err(SceneError::Cancelled)
+    } else {
+        Ok(())
+    }
+}
+
 pub(crate) fn build_container(
     index: usize,
     spec: &ContainerSpec,
     budget: &LevelBudget,
+    cancel: &AtomicBool,
 ) -> Result<Container, SceneError> {
     let field = |name: &str| format!("containers[{index}].{name}");
     let pose = checked_pose(&field("pose"), spec.pose)?;
+    not_cancelled(cancel)?;
     let regions = build_regions(&spec.shape).map_err(|error| SceneError::Shape {
         field: shape_field(index, &spec.shape, &error),
         container: spec.id.clone(),
@@ -372,8 +386,11 @@ pub(crate) fn build_container(
     let level_models = regions
         .regions()
         .iter()
-        .map(|r| LevelModel::choose(&r.cavity, budget))
-        .collect();
+        .map(|r| {
+            not_cancelled(cancel)?;
+            Ok(LevelModel::choose(&r.cavity, budget))
+        })
+        .collect::<Result<_, SceneError>>()?;
     Ok(Container::new(
         spec.id.clone(),
         spec.movable,
@@ -401,7 +418,7 @@ mod tests {
             gas_tight_walls: false,
         };
         let budget = level_budget(&Scene::default());
-        match build_container(0, &spec, &budget) {
+        match build_container(0, &spec, &budget, &AtomicBool::new(false)) {
             Ok(_) => panic!("the shape was accepted"),
             Err(error) => error.to_string(),
         }
@@ -495,5 +512,25 @@ mod tests {
                 "{message:?} should start with {expected_prefix:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_cancelled_build_stops_with_cancelled() {
+        let scene = Scene {
+            containers: vec![ContainerSpec {
+                id: "c".into(),
+                movable: false,
+                shape: Shape::Box {
+                    size: DVec3::splat(0.1),
+                },
+                pose: Pose::IDENTITY,
+                volume_ml: 0.0,
+                gas_tight_walls: false,
+            }],
+            ..Scene::default()
+        };
+        let cancelled = crate::World::new_cancellable(&scene, &AtomicBool::new(true));
+        assert_eq!(cancelled.err(), Some(SceneError::Cancelled));
+        assert!(crate::World::new_cancellable(&scene, &AtomicBool::new(false)).is_ok());
     }
 }

@@ -257,6 +257,8 @@ pub enum SceneError {
         kind: &'static str,
         limit: usize,
     },
+    /// The build was asked to stop (`World::new_cancellable`) before it finished.
+    Cancelled,
 }
 
 impl std::fmt::Display for SceneError {
@@ -279,6 +281,7 @@ impl std::fmt::Display for SceneError {
                 write!(f, " (container {container:?})")
             }
             SceneError::TooMany { kind, limit } => write!(f, "more than {limit} {kind}s"),
+            SceneError::Cancelled => write!(f, "the build was cancelled"),
         }
     }
 }

@@ -20,6 +20,7 @@ use crate::scene::{Scene, SceneError};
 use crate::source::Source;
 use crate::{capture, outflow};
 use glam::DVec3;
+use std::sync::atomic::AtomicBool;
 
 /// Why an input was refused; the world is unchanged.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,13 +71,20 @@ pub struct World {
 impl World {
     /// Checks everything once: after this, `step` cannot fail.
     pub fn new(scene: &Scene) -> Result<World, SceneError> {
+        World::new_cancellable(scene, &AtomicBool::new(false))
+    }
+
+    /// [`World::new`] that gives up with [`SceneError::Cancelled`] soon after `cancel` is
+    /// set (it is looked at before each container and each region's level model), so that a
+    /// server can stop a long build: at shutdown, say.
+    pub fn new_cancellable(scene: &Scene, cancel: &AtomicBool) -> Result<World, SceneError> {
         check_scene(scene)?;
         let budget = build::level_budget(scene);
         let containers = scene
             .containers
             .iter()
             .enumerate()
-            .map(|(i, spec)| build::build_container(i, spec, &budget))
+            .map(|(i, spec)| build::build_container(i, spec, &budget, cancel))
             .collect::<Result<Vec<_>, _>>()?;
         let sources = scene
             .sources

@@ -145,6 +145,7 @@ fn server(link: &std::path::Path, name: &str) -> Server {
         smoothing_s: pourlab::tracker::smooth::DEFAULT_TAU_S,
         record: None,
         replay: None,
+        max_scene_faces: pourlab::scene_json::DEFAULT_MAX_SCENE_FACES,
     };
     Server::start(&config).expect("the server starts")
 }

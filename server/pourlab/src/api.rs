@@ -21,7 +21,7 @@ use crate::errors::{ApiError, ErrorBody};
 use crate::json::JsonBody;
 use crate::path::{MAX_DURATION_S, MAX_KEYFRAMES};
 use crate::scene_json::{PoseJson, SceneJson, TiltJson};
-use crate::sim::{MAX_STEP_REQUEST, PathTimes, SimInput, SimStatus};
+use crate::sim::{MAX_STEP_REQUEST, PathTimes, STALLED_AFTER, SimInput, SimStatus};
 use crate::snapshot::StateJson;
 use crate::tracker::api as tracker;
 
@@ -126,7 +126,8 @@ async fn get_built_in_scene(UrlPath(name): UrlPath<String>) -> Result<Json<Scene
 #[utoipa::path(put, path = "/api/scene", tag = "scene", request_body = SceneJson,
     security(("token" = [])),
     responses((status = 200, body = SceneJson), (status = 400, body = ErrorBody),
-        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody)))]
+        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn put_scene(
     State(state): State<AppState>,
     _: Controller,
@@ -137,22 +138,10 @@ async fn put_scene(
     Ok(Json(scene.as_ref().clone()))
 }
 
-/// Builds the world off the async threads (look-up tables take a moment), then swaps it in.
+/// Builds the world off the sim thread (one build at a time, within the server's limits),
+/// then swaps it in.
 async fn replace(state: &AppState, scene: Arc<SceneJson>) -> Result<SimStatus, ApiError> {
-    let building = scene.clone();
-    let world = tokio::task::spawn_blocking(move || building.build_world())
-        .await
-        .map_err(|_| ApiError::Unavailable)?
-        .map_err(|e| ApiError::Invalid(e.to_string()))?;
-    let world = Box::new(world);
-    Ok(state
-        .sim
-        .ask(|reply| SimInput::Replace {
-            world,
-            scene,
-            reply,
-        })
-        .await?)
+    Ok(state.sim.replace(scene).await?)
 }
 
 /// Time, step, every container's pose, volume and level, particles in flight, the ledger.
@@ -350,7 +339,8 @@ async fn resume(State(state): State<AppState>, _: Controller) -> Result<Json<Sim
 
 /// Rebuilds the world from the current scene (time 0, initial volumes).
 #[utoipa::path(post, path = "/api/sim/reset", tag = "sim", security(("token" = [])),
-    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn reset(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
     let scene = state.sim.scene.borrow().scene.clone();
     Ok(Json(replace(&state, scene).await?))
@@ -389,12 +379,31 @@ async fn step(
 
 #[derive(Serialize, ToSchema)]
 struct Health {
+    /// `ok`, or `stalled` when the simulation's loop has not gone round for a second.
     status: &'static str,
+    /// Milliseconds since the simulation's loop last went round (stepped, or looked for
+    /// inputs while paused).
+    since_sim_ms: u64,
 }
 
-#[utoipa::path(get, path = "/healthz", tag = "ops", responses((status = 200, body = Health)))]
-async fn healthz() -> Json<Health> {
-    Json(Health { status: "ok" })
+/// 200 while the simulation runs (paused or not); 503 when its loop has stalled for a second.
+#[utoipa::path(get, path = "/healthz", tag = "ops",
+    responses((status = 200, body = Health), (status = 503, body = Health)))]
+async fn healthz(State(state): State<AppState>) -> (StatusCode, Json<Health>) {
+    let silence = state.sim.heartbeat.silence();
+    let (code, status) = if silence > STALLED_AFTER {
+        (StatusCode::SERVICE_UNAVAILABLE, "stalled")
+    } else {
+        (StatusCode::OK, "ok")
+    };
+    let since_sim_ms = silence.as_millis() as u64;
+    (
+        code,
+        Json(Health {
+            status,
+            since_sim_ms,
+        }),
+    )
 }
 
 /// Prometheus text: step time, steps per second, clients, frames sent/dropped, bytes out.

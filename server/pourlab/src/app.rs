@@ -34,6 +34,13 @@ pub struct Server {
 
 impl Server {
     pub fn start(config: &Config) -> anyhow::Result<Server> {
+        // A replay's scene was within the limits of the server that recorded it.
+        if config.replay.is_none() {
+            config
+                .scene
+                .check_limits(config.max_scene_faces)
+                .map_err(|e| anyhow::anyhow!("scene: {e}"))?;
+        }
         let world = config
             .scene
             .build_world()
@@ -43,6 +50,7 @@ impl Server {
             rate: config.rate,
             stream_rate: config.stream_rate,
             smoothing_s: config.smoothing_s,
+            max_scene_faces: config.max_scene_faces,
         };
         let calibration = Arc::new(CalibrationStore::open(config.calibration_file.clone())?);
         let (session, recorder) = match (&config.replay, &config.record) {
@@ -93,20 +101,23 @@ impl Server {
         })
     }
 
-    /// Tells sockets to close (they watch `shutdown`).
+    /// Tells sockets to close (they watch `shutdown`) and a scene build in progress to give
+    /// up, answering its request.
     pub fn begin_shutdown(&self) {
+        self.state.sim.stop_builds();
         self.shutdown.send_replace(true);
     }
 
     /// Stops the tracker, then the simulation thread (which writes the recording's `end`),
-    /// then waits for the recording to be written out.
+    /// then waits for the recording to be written out (the writer ends once the sim thread
+    /// has, so not if the sim thread was left busy).
     pub fn stop(self) {
         self.begin_shutdown();
         if let Some(t) = self.tracker {
             t.stop();
         }
-        self.sim.stop();
-        if let Some(r) = self.recorder {
+        let ended = self.sim.stop();
+        if let Some(r) = self.recorder.filter(|_| ended) {
             r.finish();
         }
     }

@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::auth::random_token;
 use crate::config::{Config, Limits};
+use crate::scene_json::DEFAULT_MAX_SCENE_FACES;
 use crate::tracker::smooth::DEFAULT_TAU_S;
 use crate::tracker::{Binding, TrackerConfig, check_bindings};
 use crate::{record, scenes};
@@ -92,9 +93,16 @@ pub struct ServeArgs {
     #[arg(long, env = "POURLAB_CALIBRATION")]
     pub calibration: Option<String>,
     /// Write every input (tracker samples, poses, paths, taps, grabs, scenes) to FILE as JSON
-    /// lines, for `pourlab replay`; empty: no recording.
+    /// lines, for `pourlab replay`; a relative FILE is in `--data`; empty: no recording.
     #[arg(long, env = "POURLAB_RECORD")]
     pub record: Option<String>,
+
+    // Scene builds (docs/api.md, "Scene builds").
+    /// Most faces a scene's containers may have together (a cylinder of N segments has 4·N):
+    /// the budget of work one scene build may take. A scene over it is refused with 422.
+    #[arg(long, default_value_t = DEFAULT_MAX_SCENE_FACES, env = "POURLAB_MAX_SCENE_FACES",
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(12..=(1 << 24)))]
+    pub max_scene_faces: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -181,6 +189,8 @@ impl ServeArgs {
             },
             bindings,
         });
+        // `join` keeps an absolute FILE as it is.
+        let record = non_empty(self.record).map(|file| self.data.join(file));
         let calibration_file = non_empty(self.calibration)
             .map_or_else(|| self.data.join("calibration.json"), PathBuf::from);
         Ok(Config {
@@ -198,8 +208,9 @@ impl ServeArgs {
             calibration_file,
             tracker,
             smoothing_s: ms / 1e3,
-            record: non_empty(self.record).map(PathBuf::from),
+            record,
             replay: None,
+            max_scene_faces: self.max_scene_faces,
         })
     }
 }
@@ -235,6 +246,8 @@ impl ReplayArgs {
             smoothing_s: recording.smoothing_s,
             record: None,
             replay: Some(recording.entries),
+            // A replay takes no scenes.
+            max_scene_faces: DEFAULT_MAX_SCENE_FACES,
         })
     }
 }

@@ -33,6 +33,9 @@ pub struct Config {
     pub record: Option<PathBuf>,
     /// Show a recording instead of taking inputs: nothing may change the world.
     pub replay: Option<Vec<Entry>>,
+    /// Most faces a scene's containers may have together (`scene_json::faces`): the budget
+    /// of work a scene build may take.
+    pub max_scene_faces: usize,
 }
 
 /// WebSocket limits (docs/wire.md).

@@ -3,7 +3,7 @@
 //! bad input is answered here, never logged as a server fault.
 
 use axum::Json;
-use axum::http::StatusCode;
+use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -35,6 +35,8 @@ pub enum ApiError {
     Conflict(String),
     /// The simulation's input queue is full: try again.
     Busy,
+    /// Another scene is being built (one at a time): try again when it is done.
+    Building,
     /// The simulation thread has stopped (shutting down).
     Unavailable,
     /// A replay is being shown: nothing may change the world.
@@ -67,6 +69,11 @@ impl ApiError {
                 "busy",
                 "the simulation's input queue is full; try again".into(),
             ),
+            ApiError::Building => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "busy",
+                "another scene is being built (one at a time); try again when it is done".into(),
+            ),
             ApiError::Unavailable => (
                 StatusCode::SERVICE_UNAVAILABLE,
                 "unavailable",
@@ -93,7 +100,14 @@ impl ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let (status, error, message) = self.parts();
-        (status, Json(ErrorBody { error, message })).into_response()
+        let body = Json(ErrorBody { error, message });
+        match self {
+            // A build within the budget takes about a second; the queue drains every step.
+            ApiError::Busy | ApiError::Building => {
+                (status, [(header::RETRY_AFTER, "1")], body).into_response()
+            }
+            _ => (status, body).into_response(),
+        }
     }
 }
 
@@ -110,6 +124,7 @@ impl From<SimError> for ApiError {
             | SimError::NotPaused => ApiError::Conflict(e.to_string()),
             SimError::Invalid(m) => ApiError::Invalid(m),
             SimError::Busy => ApiError::Busy,
+            SimError::Building => ApiError::Building,
             SimError::Stopped => ApiError::Unavailable,
         }
     }

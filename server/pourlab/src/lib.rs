@@ -42,8 +42,9 @@ pub use app::{Server, app};
 pub use app_state::AppState;
 pub use config::Config;
 
-/// How long open connections get to finish after a shutdown signal.
-const DRAIN_TIMEOUT: Duration = Duration::from_secs(5);
+/// How long open connections get to finish after a shutdown signal: with the sim thread's
+/// `sim::STOP_WAIT`, within the 2 s a SIGTERM may take (Docker waits 10 s, then kills).
+const DRAIN_TIMEOUT: Duration = Duration::from_millis(700);
 
 /// Runs the server until `shutdown` resolves, then closes sockets and joins the sim thread.
 pub async fn run(

@@ -33,8 +33,14 @@ fn serve(config: pourlab::Config) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    runtime.block_on(pourlab::run(config, shutdown_signal()))
+    let served = runtime.block_on(pourlab::run(config, shutdown_signal()));
+    // Blocking tasks still running (a calibration write) get a moment, not a wait without end.
+    runtime.shutdown_timeout(RUNTIME_SHUTDOWN);
+    served
 }
+
+/// What the runtime's own shutdown may add to the 2 s a SIGTERM may take.
+const RUNTIME_SHUTDOWN: std::time::Duration = std::time::Duration::from_millis(200);
 
 /// Ctrl-C or SIGTERM, whichever comes first.
 async fn shutdown_signal() {

@@ -210,6 +210,10 @@ pub const MAX_RECORDING_BYTES: u64 = 4 << 30;
 /// that crashed and was restarted) is first renamed aside to `NAME.<unix-seconds>` (or
 /// `NAME.<unix-seconds>.N` if that is taken), and the rename is logged: nothing is lost.
 pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+    }
     if let Some(aside) = move_aside(path)? {
         tracing::warn!(
             file = %path.display(),

@@ -1,18 +1,26 @@
 //! The scene file format (JSON) and its conversion to `liquid::Scene`, in three parts:
 //! `scene` (the scene, its taps and containers), `shape` (a container's cavity) and `pose`
-//! (where a container is). Owns the serialisable types and what only JSON can get
-//! wrong: syntax, types, unknown fields ([`crate::json`] names their path) and a pose's
-//! quaternion or its two orientations. Must not check the model's numbers: `World::new`
+//! (where a container is), with `bounds` (ids and lengths), `work` (what a build costs,
+//! against the server's budget) and `build` (the world a scene makes). Owns the serialisable types and what only JSON can get
+//! wrong: syntax, types, unknown fields ([`crate::json`] names their path), a pose's
+//! quaternion or its two orientations, and the server's bounds. Must not check the model's
+//! numbers: `World::new`
 //! checks each once and names it by the path the file gives it
 //! (`containers[0].shape.cylinder.radius`). Must not touch the world: this is parsing only.
 
+mod bounds;
+mod build;
 mod pose;
 mod scene;
 mod shape;
+mod work;
 
-pub use pose::{PoseError, PoseFault, PoseJson, TiltJson};
-pub use scene::{BuildError, ContainerJson, OutflowJson, SceneJson, SourceJson};
+pub use bounds::{BoundsError, MAX_ID_BYTES};
+pub use build::BuildError;
+pub use pose::{MAX_LENGTH_M, PoseError, PoseFault, PoseJson, TiltJson, within_reach};
+pub use scene::{ContainerJson, OutflowJson, SceneJson, SourceJson};
 pub use shape::{BoxJson, RegionJson, ShapeJson, WholeJson};
+pub use work::{DEFAULT_MAX_SCENE_FACES, OverBudget, faces};
 
 use liquid::Scene;
 

@@ -1,12 +1,18 @@
 //! A container's pose as a file or request gives it (`PoseJson`) and its conversion to
 //! `liquid::Pose`. Owns what only JSON can get wrong about a pose: an orientation given
-//! twice, and a quaternion that cannot be normalised. The model checks that the pose is
-//! finite.
+//! twice, a quaternion that cannot be normalised, and a position out of reach (beyond
+//! [`MAX_LENGTH_M`]; the model checks only that a pose is finite).
 
 use glam::{DQuat, DVec3};
 use liquid::Pose;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
+
+/// The largest length or coordinate a scene or a request may give, in metres: the tracker
+/// calibration's bound. A world is a bench metres across; beyond this floating-point maths
+/// loses the millimetres the model works in, and a path through 1e308 would freeze its
+/// container instead of moving it.
+pub const MAX_LENGTH_M: f64 = 1e3;
 
 /// A pose: `position` plus either `orientation` (a quaternion `[x, y, z, w]`, normalised on
 /// input) or `tilt_deg` (the thesis's θ, φ, ψ in degrees). Neither means upright.
@@ -48,6 +54,8 @@ pub enum PoseFault {
     TwoOrientations,
     /// The quaternion's length is zero, tiny or not finite: it cannot be normalised.
     NotNormalisable { length: f64 },
+    /// A position component that is not finite or is beyond ±[`MAX_LENGTH_M`].
+    OutOfReach { value: f64 },
 }
 
 impl std::fmt::Display for PoseError {
@@ -61,6 +69,11 @@ impl std::fmt::Display for PoseError {
                 f,
                 "{field}: a quaternion [x, y, z, w] of finite, non-zero length is needed \
                  (got length {length})"
+            ),
+            PoseFault::OutOfReach { value } => write!(
+                f,
+                "{field}: every component must be finite and within ±{MAX_LENGTH_M} m \
+                 (got {value:?})"
             ),
         }
     }
@@ -84,6 +97,12 @@ fn unit_quaternion(field: String, q: [f64; 4]) -> Result<DQuat, PoseError> {
 impl PoseJson {
     /// The model's pose; `field` is this pose's path, for errors.
     pub fn to_pose(&self, field: &str) -> Result<Pose, PoseError> {
+        if let Some(&value) = self.position.iter().find(|v| !within_reach(**v)) {
+            return Err(PoseError {
+                field: format!("{field}.position"),
+                fault: PoseFault::OutOfReach { value },
+            });
+        }
         let position = DVec3::from_array(self.position);
         match (self.orientation, self.tilt_deg) {
             (Some(_), Some(_)) => Err(PoseError {
@@ -98,6 +117,11 @@ impl PoseJson {
             (None, None) => Ok(Pose::new(position, DQuat::IDENTITY)),
         }
     }
+}
+
+/// A length or coordinate a scene or request may give: finite, within ±[`MAX_LENGTH_M`].
+pub fn within_reach(value: f64) -> bool {
+    value.is_finite() && value.abs() <= MAX_LENGTH_M
 }
 
 #[cfg(test)]
@@ -116,6 +140,21 @@ mod tests {
         assert!(error.to_string().starts_with("p.orientation:"), "{error}");
         let q = pose([0.0, 0.0, 0.0, 2.0]).to_pose("p").unwrap().orientation;
         assert!((q.length() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_position_beyond_a_kilometre_is_refused() {
+        let pose = |x: f64| PoseJson {
+            position: [0.0, x, 0.0],
+            orientation: None,
+            tilt_deg: None,
+        };
+        assert!(pose(-MAX_LENGTH_M).to_pose("p").is_ok());
+        for x in [1e308, -1000.5, f64::INFINITY] {
+            let error = pose(x).to_pose("keyframes[1]").unwrap_err();
+            assert_eq!(error.field, "keyframes[1].position");
+            assert_eq!(error.fault, PoseFault::OutOfReach { value: x });
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! checks each and names it by the path it has here (`containers[0].volume_ml`).
 
 use glam::DVec3;
-use liquid::{ContainerSpec, OutflowLaw, Scene, SceneError, SourceSpec, World};
+use liquid::{ContainerSpec, OutflowLaw, Scene, SourceSpec};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -106,32 +106,7 @@ pub struct ContainerJson {
     pub gas_tight_walls: bool,
 }
 
-/// Why a scene file makes no world: a pose the JSON layer refuses, or a number the model
-/// refuses. Both name the field.
-#[derive(Debug)]
-pub enum BuildError {
-    Pose(PoseError),
-    Model(SceneError),
-}
-
-impl std::fmt::Display for BuildError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            BuildError::Pose(e) => e.fmt(f),
-            BuildError::Model(e) => e.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for BuildError {}
-
 impl SceneJson {
-    /// The world this scene starts, on the calling thread (a fine mesh takes a while).
-    pub fn build_world(&self) -> Result<World, BuildError> {
-        let scene = self.to_scene().map_err(BuildError::Pose)?;
-        World::new(&scene).map_err(BuildError::Model)
-    }
-
     /// The model's scene. Its numbers are left to `World::new`, whose errors name the field
     /// by the path it has here; this fails only on a pose (see [`PoseJson::to_pose`]).
     pub fn to_scene(&self) -> Result<Scene, PoseError> {

@@ -27,10 +27,11 @@ impl Sim {
         match &input {
             Input::Scene(scene) => {
                 // Built here, on the sim thread: in a replay it must happen exactly at this
-                // step, and its viewers only see the frames pause for the build. (A live scene
-                // is built off this thread and enters at `apply_scene`.)
+                // step, and its viewers only see the frames pause for the build; a shutdown
+                // cancels it. (A live scene is built off this thread, within the server's
+                // limits, and enters at `apply_scene`; a recorded one was within them.)
                 let world = scene
-                    .build_world()
+                    .build_world_cancellable(&self.stopping)
                     .map_err(|e| SimError::Invalid(e.to_string()))?;
                 self.apply_scene(world, Arc::new(scene.as_ref().clone()));
                 return Ok(());

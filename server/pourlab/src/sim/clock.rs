@@ -27,6 +27,7 @@ impl Sim {
         let mut done: u64 = 0;
         let mut next_frame = Instant::now();
         while !stop.load(Ordering::Relaxed) {
+            self.heartbeat.beat();
             let now = Instant::now();
             if self.paused {
                 self.drain(rx);
@@ -175,12 +176,16 @@ impl Sim {
         let mut last_frame = Instant::now();
         for k in 0..steps {
             self.step_once();
-            // Viewers keep seeing progress during a long request.
-            if k % STEPS_BETWEEN_FRAME_CHECKS == STEPS_BETWEEN_FRAME_CHECKS - 1
-                && last_frame.elapsed() >= frame_period
-            {
-                self.publish();
-                last_frame = Instant::now();
+            // Viewers keep seeing progress during a long request, and a shutdown ends it.
+            if k % STEPS_BETWEEN_FRAME_CHECKS == STEPS_BETWEEN_FRAME_CHECKS - 1 {
+                self.heartbeat.beat();
+                if self.stopping.load(Ordering::Relaxed) {
+                    break;
+                }
+                if last_frame.elapsed() >= frame_period {
+                    self.publish();
+                    last_frame = Instant::now();
+                }
             }
         }
         Ok(self.status())

@@ -1,5 +1,6 @@
 //! The handlers' side of the sim thread: `SimHandle` sends inputs (bounded, never waiting for
-//! room) and reads frames, the frame log and the scene's `SceneInfo`. Owns the channel's far
+//! room), asks for scenes to be built (`builds`) and reads frames, the frame log and the
+//! scene's `SceneInfo`. Owns the channel's far
 //! end and the shared frame log's reading; must not touch the world.
 
 use std::collections::VecDeque;
@@ -9,7 +10,9 @@ use std::sync::{Arc, Mutex};
 
 use tokio::sync::{oneshot, watch};
 
-use super::input::{Reply, SimError, SimInput};
+use super::builds::{Builds, build_and_swap};
+use super::heartbeat::Heartbeat;
+use super::input::{Reply, SimError, SimInput, SimStatus};
 use crate::metrics::Metrics;
 use crate::scene_json::SceneJson;
 use crate::wire::{Frame, HelloBody};
@@ -40,6 +43,9 @@ pub struct SimHandle {
     /// Set by a client that needs a full frame; the next publish makes one.
     pub want_full: Arc<AtomicBool>,
     pub(super) metrics: Arc<Metrics>,
+    pub(super) builds: Arc<Builds>,
+    /// When the sim thread's loop last went round (`/healthz`).
+    pub heartbeat: Arc<Heartbeat>,
 }
 
 impl SimHandle {
@@ -61,6 +67,17 @@ impl SimHandle {
         let (tx, rx) = oneshot::channel();
         self.send(make(tx))?;
         rx.await.map_err(|_| SimError::Stopped)?
+    }
+
+    /// A new world from `scene`, built off the sim thread (one build at a time, within the
+    /// server's limits) and swapped in; the world keeps running meanwhile.
+    pub async fn replace(&self, scene: Arc<SceneJson>) -> Result<SimStatus, SimError> {
+        build_and_swap(&self.builds, &self.tx, scene).await
+    }
+
+    /// Shutdown: a build in progress gives up and its asker is answered; none starts.
+    pub fn stop_builds(&self) {
+        self.builds.stop_all();
     }
 
     /// Frames after `seq` still in the log, oldest first (empty if none or if they are gone).

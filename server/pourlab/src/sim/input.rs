@@ -98,12 +98,20 @@ pub enum SimError {
     UnknownContainer(String),
     UnknownSource(String),
     Fixed(String),
-    Held { container: String, by: u16 },
-    Tracked { container: String, station: u8 },
+    Held {
+        container: String,
+        by: u16,
+    },
+    Tracked {
+        container: String,
+        station: u8,
+    },
     NotHeld(String),
     NotPaused,
     Invalid(String),
     Busy,
+    /// Another scene is being built: one at a time.
+    Building,
     Stopped,
 }
 
@@ -124,6 +132,7 @@ impl std::fmt::Display for SimError {
             SimError::NotPaused => write!(f, "pause the simulation before stepping it"),
             SimError::Invalid(m) => f.write_str(m),
             SimError::Busy => write!(f, "the simulation's input queue is full"),
+            SimError::Building => write!(f, "another scene is being built"),
             SimError::Stopped => write!(f, "the simulation has stopped"),
         }
     }

@@ -10,6 +10,8 @@
 //! Its files, each importing only those above it in this list (this one starts the thread):
 //!
 //! - `input`: `SimInput`, `SimError`, `SimStatus`, `PathTimes`: the thread's vocabulary.
+//! - `builds`: live scene builds, off this thread, one at a time, cancelled at shutdown.
+//! - `heartbeat`: when the loop last went round, for `/healthz`.
 //! - `handle`: `SimHandle` and `SceneInfo`: the handlers' side.
 //! - `glide`: a controller's or the API's poses reached over one input interval.
 //! - `control`: who moves each container (`Control`) and its rules.
@@ -21,11 +23,13 @@
 //! - `clock`: the fixed-rate loop: inputs, controlled moves, steps, lapses, frames.
 
 mod apply;
+mod builds;
 mod clock;
 mod control;
 mod gauges;
 mod glide;
 mod handle;
+mod heartbeat;
 mod input;
 mod live;
 mod replay;
@@ -39,7 +43,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use liquid::World;
 use tokio::sync::watch;
@@ -48,29 +52,50 @@ use crate::metrics::Metrics;
 use crate::record::{Input, MODEL_VERSION};
 use crate::scene_json::SceneJson;
 use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER};
+use builds::Builds;
 use control::Control;
 use gauges::StepGauges;
 use world_owner::Sim;
 
 pub use control::{GRAB_TIMEOUT, TRACKER_SILENCE};
 pub use handle::{FRAME_LOG, INPUT_QUEUE, SceneInfo, SimHandle};
+pub use heartbeat::{Heartbeat, STALLED_AFTER};
 pub use input::{MAX_STEP_REQUEST, PathTimes, Reply, SimError, SimInput, SimStatus};
 pub use world_owner::{Session, SimConfig};
 
 /// The running thread; `stop` ends and joins it.
 pub struct SimThread {
     stop: Arc<AtomicBool>,
+    builds: Arc<Builds>,
     thread: JoinHandle<()>,
 }
 
 impl SimThread {
-    pub fn stop(self) {
+    /// Ends the thread after its current step (a scene build or a long `/api/sim/step` in
+    /// progress gives up first) and waits for it, at most [`STOP_WAIT`]: false if it is still
+    /// busy then (a replay's scene build within one region), and it is left to the exit.
+    pub fn stop(self) -> bool {
+        self.builds.stop_all();
         self.stop.store(true, Ordering::Relaxed);
+        let deadline = Instant::now() + STOP_WAIT;
+        while !self.thread.is_finished() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if !self.thread.is_finished() {
+            tracing::warn!(
+                "the simulation thread is still busy after {STOP_WAIT:?}: left to the exit"
+            );
+            return false;
+        }
         if self.thread.join().is_err() {
             tracing::error!("the simulation thread panicked");
         }
+        true
     }
 }
+
+/// Longest a shutdown waits for the sim thread: SIGTERM must end the process within 2 s.
+pub const STOP_WAIT: Duration = Duration::from_secs(1);
 
 /// The world's first generation: the one `start` is given.
 const FIRST_GENERATION: u64 = 1;
@@ -105,6 +130,8 @@ pub fn start(
     let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
     let want_full = Arc::new(AtomicBool::new(false));
     let stop = Arc::new(AtomicBool::new(false));
+    let builds = Arc::new(Builds::new(config.max_scene_faces));
+    let heartbeat = Arc::new(Heartbeat::default());
     let (recorder, replay) = match session {
         Session::Live(recorder) => (recorder, None),
         Session::Replay(entries) => (None, Some(VecDeque::from(entries))),
@@ -128,6 +155,8 @@ pub fn start(
         holder_buf: Vec::with_capacity(count),
         steps_dropped: 0,
         gauges: StepGauges::starting(Instant::now()),
+        stopping: builds.stopping(),
+        heartbeat: heartbeat.clone(),
     };
     if let Some(r) = &sim.recorder {
         // Generation 0: the world the start builds is generation 1.
@@ -151,6 +180,15 @@ pub fn start(
         log,
         want_full,
         metrics,
+        builds: builds.clone(),
+        heartbeat,
     };
-    Ok((SimThread { stop, thread }, handle))
+    Ok((
+        SimThread {
+            stop,
+            builds,
+            thread,
+        },
+        handle,
+    ))
 }

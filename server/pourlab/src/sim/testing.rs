@@ -20,6 +20,7 @@ pub fn started(session: Session) -> (SimThread, SimHandle, Arc<Metrics>) {
         rate: 1000,
         stream_rate: 60,
         smoothing_s: 0.04,
+        max_scene_faces: crate::scene_json::DEFAULT_MAX_SCENE_FACES,
     };
     let (thread, handle) = start(world, Arc::new(scene), config, metrics.clone(), session).unwrap();
     (thread, handle, metrics)

@@ -14,6 +14,7 @@ use tokio::sync::watch;
 use super::control::Control;
 use super::gauges::StepGauges;
 use super::handle::{FRAME_LOG, FrameLog, SceneInfo};
+use super::heartbeat::Heartbeat;
 use super::input::{SimError, SimStatus};
 use crate::metrics::Metrics;
 use crate::record::{Entry, Input, Recorder};
@@ -27,6 +28,8 @@ pub struct SimConfig {
     pub stream_rate: u32,
     /// Time constant of the tracker pose smoothing (s).
     pub smoothing_s: f64,
+    /// Most faces a live scene may give (`scene_json::faces`): its build's budget.
+    pub max_scene_faces: usize,
 }
 
 impl SimConfig {
@@ -74,6 +77,9 @@ pub(super) struct Sim {
     pub holder_buf: Vec<u16>,
     pub steps_dropped: u64,
     pub gauges: StepGauges,
+    /// Set at shutdown: a replay's scene build gives up, as does a long `/api/sim/step`.
+    pub stopping: Arc<AtomicBool>,
+    pub heartbeat: Arc<Heartbeat>,
 }
 
 impl Sim {

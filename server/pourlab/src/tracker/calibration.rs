@@ -205,9 +205,7 @@ impl Calibration {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(format!(".tmp{}", std::process::id()));
-        let tmp = std::path::PathBuf::from(tmp);
+        let tmp = with_suffix(path, &format!(".tmp{}", std::process::id()));
         let mut body = serde_json::to_vec_pretty(&self.to_json()).map_err(std::io::Error::other)?;
         body.push(b'\n');
         {
@@ -235,9 +233,25 @@ struct Shared {
 }
 
 impl CalibrationStore {
-    /// Loads `file` (the default calibration when it does not exist yet).
+    /// Loads `file` (the default calibration when it does not exist yet). A file that cannot
+    /// be read or is not a calibration is renamed aside (`NAME.bad.<unix-seconds>`) with a
+    /// warning and the default is used, so that a bad file cannot stop the server (under a
+    /// restart policy, a crash loop). Temporary files that a crash left behind are removed.
     pub fn open(file: PathBuf) -> anyhow::Result<CalibrationStore> {
-        let current = RwLock::new(Calibration::load(&file)?);
+        remove_stale_temporaries(&file);
+        let calibration = Calibration::load(&file).unwrap_or_else(|e| {
+            match set_aside(&file) {
+                Ok(aside) => tracing::warn!(
+                    kept = %aside.display(),
+                    "{e}: renamed aside; using the default calibration"
+                ),
+                Err(why) => tracing::warn!(
+                    "{e}: cannot rename it aside ({why}); using the default calibration"
+                ),
+            }
+            Calibration::default()
+        });
+        let current = RwLock::new(calibration);
         Ok(CalibrationStore {
             file,
             shared: Arc::new(Shared {
@@ -271,6 +285,58 @@ impl CalibrationStore {
         })
         .await
         .map_err(std::io::Error::other)?
+    }
+}
+
+/// `path` with `suffix` after its name.
+fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
+/// Renames a bad calibration file to `NAME.bad.<unix-seconds>` (kept for a look).
+fn set_aside(path: &Path) -> std::io::Result<PathBuf> {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let aside = with_suffix(path, &format!(".bad.{secs}"));
+    std::fs::rename(path, &aside)?;
+    Ok(aside)
+}
+
+/// Removes `NAME.tmp<pid>` files that [`Calibration::save`] of a process that died mid-write
+/// left beside `path` (never this process's own).
+fn remove_stale_temporaries(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!("{}.tmp", name.to_string_lossy());
+    let own = std::process::id().to_string();
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(pid) = file_name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) || pid == own {
+            continue;
+        }
+        match std::fs::remove_file(entry.path()) {
+            Ok(()) => {
+                tracing::info!(file = %entry.path().display(), "removed a stale temporary file")
+            }
+            Err(e) => {
+                tracing::warn!(file = %entry.path().display(), "cannot remove a stale temporary file: {e}")
+            }
+        }
     }
 }
 

@@ -26,6 +26,7 @@ pub fn server() -> Server {
         smoothing_s: 0.04,
         record: None,
         replay: None,
+        max_scene_faces: pourlab::scene_json::DEFAULT_MAX_SCENE_FACES,
     };
     Server::start(&config).unwrap()
 }
