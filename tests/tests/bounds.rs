@@ -13,7 +13,10 @@ fn cup(id: &str) -> Value {
 fn refused(r: &pourlab_e2e::http::Response, field: &str) -> String {
     assert_eq!(r.status, 422, "{}", r.body);
     let message = r.json()["message"].as_str().unwrap().to_string();
-    assert!(message.starts_with(field), "{message:?} should name {field}");
+    assert!(
+        message.starts_with(field),
+        "{message:?} should name {field}"
+    );
     message
 }
 
@@ -79,7 +82,10 @@ async fn a_pose_or_path_beyond_a_kilometre_is_refused_not_frozen() {
             Some(r#"{"position": [0, 2000, 0]}"#),
         )
         .await;
-    refused(&r, "pose.position: every component must be finite and within ±1000 m");
+    refused(
+        &r,
+        "pose.position: every component must be finite and within ±1000 m",
+    );
     let path = json!({"keyframes": [{"t": 0.5, "position": [0, 0.2, 0]},
         {"t": 1.0, "position": [1e308, 0, 0]}]});
     let r = server

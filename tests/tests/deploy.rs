@@ -19,7 +19,7 @@ fn as_the_image_runs_it(data: &Path, web: &Path) -> Command {
         .env("POURLAB_BIND", "0.0.0.0:0")
         .env("POURLAB_WEB", web)
         .env("POURLAB_DATA", data.join("state"))
-        // Relative, as a compose user would write it: the working directory is the data folder.
+        // Relative, as a compose user would write it: a file in the data folder.
         .env("POURLAB_RECORD", "session.jsonl")
         .env("POURLAB_TOKEN", "s3cret")
         .env("POURLAB_SCENE", "pour")
@@ -107,7 +107,8 @@ async fn settings_come_from_the_environment_and_sigterm_stops_it_cleanly() {
     assert_eq!(status.code(), Some(0));
     // The recording, in the working directory: the start, the pose it was sent, and the end
     // that the clean stop wrote.
-    let recording = std::fs::read_to_string(data.file("session.jsonl")).expect("the recording");
+    let recording = std::fs::read_to_string(data.path().join("state").join("session.jsonl"))
+        .expect("the recording, in POURLAB_DATA");
     let inputs: Vec<serde_json::Value> = recording
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))

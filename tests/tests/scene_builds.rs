@@ -11,14 +11,14 @@ use pourlab_e2e::temp::TempDir;
 use pourlab_e2e::wait::eventually;
 use serde_json::{Value, json};
 
-/// A curved lathe of 64 profile points × 256 segments: 32,768 faces, the default budget,
+/// A curved lathe of 16 profile points × 256 segments: 8,192 faces, the default budget,
 /// and among the slowest shapes a face (its level tables must be swept finely): seconds in
 /// a release build, far longer in a debug one.
 fn slow_scene() -> Value {
-    let profile: Vec<[f64; 2]> = (0..64)
+    let profile: Vec<[f64; 2]> = (0..16)
         .map(|k| {
-            let a = 0.1 + 1.4 * f64::from(k) / 64.0;
-            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 64.0]
+            let a = 0.1 + 1.4 * f64::from(k) / 16.0;
+            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 16.0]
         })
         .collect();
     json!({"containers": [{"id": "vase", "shape": {"lathe": {"profile": profile, "segments": 256}},

@@ -23,7 +23,10 @@ async fn a_bad_calibration_is_set_aside_and_stale_temporaries_removed() {
     names.sort();
     assert_eq!(names.len(), 2, "{names:?}");
     assert!(names[0].starts_with("calibration.json.bad."), "{names:?}");
-    assert_eq!(names[1], "calibration.json.tmpnotes", "not a temporary of ours");
+    assert_eq!(
+        names[1], "calibration.json.tmpnotes",
+        "not a temporary of ours"
+    );
     let aside = std::fs::read(data.path().join(&names[0])).unwrap();
     assert_eq!(aside, b"{\"scale\": ", "kept as it was");
     let log = server.log();

@@ -11,10 +11,11 @@ use liquid::geometry::concave_shapes::{box_regions, concavity_breaks};
 use super::scene::SceneJson;
 use super::shape::ShapeJson;
 
-/// The default budget of a scene's work, in faces: eight cups of 1,024 segments (50 ms each
-/// in a release build), or one curved lathe of 64 profile points × 256 segments, whose tables
-/// must be swept finely (4.5 s: about the most a face costs). See docs/api.md, "Scene builds".
-pub const DEFAULT_MAX_SCENE_FACES: usize = 1 << 15;
+/// The default budget of a scene's work, in faces: 64 cups of 32 segments, two of 1,024 (a
+/// fraction of a second in a release build), or one curved lathe of 16 profile points × 256
+/// segments, whose level tables must be swept finely (seconds: about the most a face costs).
+/// See docs/benchmarks.md, "Scene builds".
+pub const DEFAULT_MAX_SCENE_FACES: usize = 1 << 13;
 
 /// A scene whose faces are over the budget: `field` is the parameter of the container at
 /// which the sum crosses it.
