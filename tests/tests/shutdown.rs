@@ -48,10 +48,7 @@ async fn sigterm_ends_a_long_step_request_within_two_seconds() {
     let status = tokio::task::spawn_blocking(move || server.terminate(Duration::from_secs(2)))
         .await
         .unwrap();
-    assert_eq!(
-        status.expect("exits within 2 s of SIGTERM").code(),
-        Some(0)
-    );
+    assert_eq!(status.expect("exits within 2 s of SIGTERM").code(), Some(0));
     assert_eq!(closing.await.unwrap().0, 1001);
     let recording = std::fs::read_to_string(data.path().join("session.jsonl")).unwrap();
     let last: Value = serde_json::from_str(recording.lines().last().unwrap()).unwrap();

@@ -103,7 +103,9 @@ pub enum Input {
         #[serde(default = "unversioned")]
         model_version: u32,
     },
-    /// A new world: `PUT /api/scene` or a reset.
+    /// A new world: `PUT /api/scene` or a reset. Stamped where the world was swapped in (a
+    /// live one is built off the sim thread while the old world steps on), which is where a
+    /// replay builds and swaps it in.
     Scene(Box<SceneJson>),
     /// A pose from the API (`by: "api"`) or a controller (`by: "ws:SLOT"`).
     Pose {

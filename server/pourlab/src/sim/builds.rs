@@ -122,3 +122,58 @@ fn build_then_swap(
     .map_err(|_| SimError::Stopped)?;
     answer.blocking_recv().unwrap_or(Err(SimError::Stopped))
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use crate::record::Input;
+    use crate::sim::testing::{started, state, until};
+    use crate::sim::{Session, SimInput};
+
+    /// The state without what depends on the machine (steps the loop dropped).
+    fn comparable(state: &crate::snapshot::StateJson) -> serde_json::Value {
+        let mut value = serde_json::to_value(state).unwrap();
+        value["report"]["steps_dropped"] = serde_json::Value::Null;
+        value
+    }
+
+    /// A world built off the sim thread enters at whatever step the build ends; the recording
+    /// notes that step, so the replay, which builds it on the sim thread at that step, ends in
+    /// the same world bit for bit.
+    #[tokio::test]
+    async fn a_swapped_in_world_is_recorded_at_its_step_and_replays_exactly() {
+        let dir = pourlab_e2e::temp::TempDir::new("swap-step");
+        let path = dir.file("session.jsonl");
+        let (recorder, writer) = crate::record::start(&path).unwrap();
+        let (thread, sim, _) = started(Session::Live(Some(recorder)));
+        until(&sim, "the first world to run a while", |s| s.step > 50).await;
+        let (pour, _) = crate::scenes::load("pour").unwrap();
+        let swapped = sim.replace(Arc::new(pour)).await.unwrap();
+        assert_eq!(swapped.generation, 2);
+        until(&sim, "the new world to run a while", |s| {
+            s.generation == 2 && s.step > 300
+        })
+        .await;
+        sim.ask(|reply| SimInput::Pause { reply }).await.unwrap();
+        let live = state(&sim).await;
+        assert!(thread.stop());
+        drop(sim);
+        writer.finish();
+
+        let recording = crate::record::load(&path).unwrap();
+        let scene = recording
+            .entries
+            .iter()
+            .find(|e| matches!(e.input, Input::Scene(_)))
+            .expect("the new scene is recorded");
+        assert!(
+            scene.generation == 1 && scene.step > 50,
+            "stamped where it was swapped in: {scene:?}"
+        );
+        let (thread, replay, _) = started(Session::Replay(recording.entries));
+        let replayed = until(&replay, "the replay to end", |s| s.paused).await;
+        assert_eq!(comparable(&replayed), comparable(&live));
+        thread.stop();
+    }
+}
