@@ -9,16 +9,19 @@ use pourlab_e2e::{Pourlab, run_binary};
 use serde_json::{Value, json};
 
 #[tokio::test]
-async fn a_paused_world_is_healthy() {
-    let server = Pourlab::start(&[]);
+async fn a_paused_world_is_healthy_even_at_one_frame_a_second() {
+    // A paused loop waits for inputs up to the next frame, a second away here.
+    let server = Pourlab::start(&["--stream-rate", "1"]);
     let r = server.get("/healthz").await;
     assert_eq!(r.status, 200, "{}", r.body);
     assert_eq!(r.json()["status"], "ok");
     server.pause().await;
-    // Past the stall limit: a paused loop still goes round.
-    tokio::time::sleep(Duration::from_millis(1500)).await;
-    let r = server.get("/healthz").await;
-    assert_eq!(r.status, 200, "{}", r.body);
+    // Past the stall limit, asked every 100 ms: a paused loop still goes round.
+    for _ in 0..15 {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        let r = server.get("/healthz").await;
+        assert_eq!(r.status, 200, "{}", r.body);
+    }
     let bind = server.base.trim_start_matches("http://").to_string();
     let (code, out, err) = run_binary(&["health", "--bind", &bind]);
     assert_eq!(code, Some(0), "{out}{err}");
@@ -52,7 +55,7 @@ async fn a_stalled_simulation_is_unhealthy_and_sigterm_still_ends_it() {
     let dir = TempDir::new("stall");
     let file = recording_with_a_slow_scene(&dir);
     let server = Pourlab::start_command("replay", &[file.to_str().unwrap()]);
-    let stalled = eventually("/healthz to say stalled", 30, || async {
+    let stalled = eventually("/healthz to say stalled", 60, || async {
         let r = server.get("/healthz").await;
         (r.status == 503).then_some(r)
     })

@@ -72,9 +72,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_built_in_scene_builds_a_world() {
+    fn every_built_in_scene_builds_a_world_within_the_default_limits() {
         for b in BUILT_IN {
-            let (_, scene) = load(b.name).unwrap();
+            let (json, scene) = load(b.name).unwrap();
+            if let Err(e) = json.check_limits(crate::scene_json::DEFAULT_MAX_SCENE_FACES) {
+                panic!("built-in scene {}: {e}", b.name);
+            }
             if let Err(e) = liquid::World::new(&scene) {
                 panic!("built-in scene {}: {e}", b.name);
             }

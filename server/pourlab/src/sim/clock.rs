@@ -9,6 +9,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use super::control::{GRAB_TIMEOUT, Lapse, Move, TRACKER_SILENCE};
+use super::heartbeat::STALLED_AFTER;
 use super::input::{MAX_STEP_REQUEST, SimError, SimInput, SimStatus};
 use super::world_owner::Sim;
 use crate::record::Input;
@@ -72,9 +73,12 @@ impl Sim {
             } else {
                 clock + step_period.mul_f64((done + 1) as f64)
             };
+            // At most a quarter of the stall limit, so that a slow stream rate never looks
+            // like a stall to `/healthz`.
             let wait = next_step
                 .min(next_frame)
-                .saturating_duration_since(Instant::now());
+                .saturating_duration_since(Instant::now())
+                .min(STALLED_AFTER / 4);
             match rx.recv_timeout(wait) {
                 Ok(input) => self.handle(input),
                 Err(RecvTimeoutError::Timeout) => {}

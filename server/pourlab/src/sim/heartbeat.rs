@@ -5,8 +5,8 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-/// A loop silent for longer than this is stalled: `/healthz` answers 503. A turn takes at
-/// most a frame period (1 s at the lowest stream rate) plus a step.
+/// A loop silent for longer than this is stalled: `/healthz` answers 503. A turn waits at
+/// most a quarter of this for inputs (`clock`), then steps.
 pub const STALLED_AFTER: Duration = Duration::from_secs(1);
 
 #[derive(Debug)]
