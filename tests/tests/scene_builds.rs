@@ -50,26 +50,34 @@ async fn a_build_runs_beside_the_world_one_at_a_time_and_sigterm_cancels_it() {
     let building = tokio::spawn(async move {
         pourlab_e2e::http::request(&base, "PUT", "/api/scene", token.as_deref(), Some(&slow)).await
     });
-    // Another scene while it builds is refused, not queued; a small scene is asked for until
-    // the slow one has the slot (one asked before it would simply be swapped in).
-    let small = cups(&[8]).to_string();
-    let refused = eventually(
-        "a second build to be refused while the first runs",
-        60,
-        || async {
-            assert!(
-                !building.is_finished(),
-                "the slow build finished before it was seen"
-            );
-            let r = server.send("PUT", "/api/scene", Some(&small)).await;
-            (r.status == 503).then_some(r)
-        },
-    )
+    // Another scene while it builds is refused, not queued.
+    eventually("the slow build to start", 30, || async {
+        assert!(
+            !building.is_finished(),
+            "the slow build finished before it was seen"
+        );
+        let metrics = server.get("/metrics").await.body;
+        metrics
+            .lines()
+            .any(|l| l == "pourlab_scene_build_running 1")
+            .then_some(())
+    })
     .await;
+    let refused = server
+        .send("PUT", "/api/scene", Some(&cups(&[8]).to_string()))
+        .await;
+    assert_eq!(refused.status, 503, "{}", refused.body);
     assert_eq!(refused.error_kind(), "busy", "{}", refused.body);
     assert_eq!(refused.header("retry-after"), Some("1"));
     let reset = server.send("POST", "/api/sim/reset", None).await;
     assert_eq!(reset.status, 503, "a reset is a build too: {}", reset.body);
+    let metrics = server.get("/metrics").await.body;
+    assert!(
+        metrics
+            .lines()
+            .any(|l| l == "pourlab_scene_builds_refused_busy_total 2"),
+        "{metrics}"
+    );
 
     // The world steps on while the build runs.
     let before = server.state().await["step"].as_u64().unwrap();

@@ -37,6 +37,10 @@ pub struct Metrics {
     pub tracker_samples_not_finite_total: AtomicU64,
     /// Recorded inputs the world refused during a replay (each is also logged).
     pub replay_inputs_refused_total: AtomicU64,
+    /// 1 while a scene is being built (one at a time), else 0.
+    pub scene_build_running: AtomicU64,
+    /// Scene builds refused because another was running.
+    pub scene_builds_refused_busy_total: AtomicU64,
 }
 
 /// Upper bounds (s) of the latency histogram's buckets; one more bucket takes the rest.
@@ -230,6 +234,18 @@ impl Metrics {
             "counter",
             "Recorded inputs the world refused during a replay: it may differ from the session.",
             c(&self.replay_inputs_refused_total),
+        );
+        line(
+            "pourlab_scene_build_running",
+            "gauge",
+            "1 while a scene is being built (one at a time).",
+            c(&self.scene_build_running),
+        );
+        line(
+            "pourlab_scene_builds_refused_busy_total",
+            "counter",
+            "Scene builds refused (503 busy) because another was running.",
+            c(&self.scene_builds_refused_busy_total),
         );
         self.tracker_latency.render(
             &mut out,

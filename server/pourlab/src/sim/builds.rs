@@ -12,6 +12,7 @@ use std::sync::mpsc::SyncSender;
 use tokio::sync::{oneshot, watch};
 
 use super::input::{SimError, SimInput, SimStatus};
+use crate::metrics::Metrics;
 use crate::scene_json::SceneJson;
 
 /// The builds' shared state: the one slot, the budget, and the shutdown flag.
@@ -25,15 +26,17 @@ pub struct Builds {
     stopping: Arc<AtomicBool>,
     /// The same, for askers waiting on a build: they are answered at once.
     stopped: watch::Sender<bool>,
+    metrics: Arc<Metrics>,
 }
 
 impl Builds {
-    pub fn new(max_faces: usize) -> Builds {
+    pub fn new(max_faces: usize, metrics: Arc<Metrics>) -> Builds {
         Builds {
             running: AtomicBool::new(false),
             max_faces,
             stopping: Arc::new(AtomicBool::new(false)),
             stopped: watch::Sender::new(false),
+            metrics,
         }
     }
 
@@ -49,10 +52,17 @@ impl Builds {
 
     /// The slot, if no build holds it.
     fn claim(self: &Arc<Self>) -> Result<Slot, SimError> {
-        self.running
-            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
-            .map(|_| Slot(self.clone()))
-            .map_err(|_| SimError::Building)
+        let claimed =
+            self.running
+                .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed);
+        if claimed.is_err() {
+            self.metrics
+                .scene_builds_refused_busy_total
+                .fetch_add(1, Ordering::Relaxed);
+            return Err(SimError::Building);
+        }
+        self.metrics.scene_build_running.store(1, Ordering::Relaxed);
+        Ok(Slot(self.clone()))
     }
 }
 
@@ -61,6 +71,10 @@ struct Slot(Arc<Builds>);
 
 impl Drop for Slot {
     fn drop(&mut self) {
+        self.0
+            .metrics
+            .scene_build_running
+            .store(0, Ordering::Relaxed);
         self.0.running.store(false, Ordering::Release);
     }
 }

@@ -130,7 +130,7 @@ pub fn start(
     let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
     let want_full = Arc::new(AtomicBool::new(false));
     let stop = Arc::new(AtomicBool::new(false));
-    let builds = Arc::new(Builds::new(config.max_scene_faces));
+    let builds = Arc::new(Builds::new(config.max_scene_faces, metrics.clone()));
     let heartbeat = Arc::new(Heartbeat::default());
     let (recorder, replay) = match session {
         Session::Live(recorder) => (recorder, None),
