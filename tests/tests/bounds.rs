@@ -92,6 +92,16 @@ async fn a_pose_or_path_beyond_a_kilometre_is_refused_not_frozen() {
         .send("POST", "/api/containers/cup/path", Some(&path.to_string()))
         .await;
     refused(&r, "keyframes[1].position");
+    let long = "z".repeat(3000);
+    let r = server
+        .send(
+            "PUT",
+            &format!("/api/containers/{long}/pose"),
+            Some(r#"{"position": [0, 0.2, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 404, "{}", r.body);
+    assert!(r.body.len() < 300, "the id is not echoed whole: {}", r.body);
     let after = server.container("cup").await;
     assert_eq!(after["path_until"], Value::Null, "no path was set");
     assert_eq!(after["pose"], before["pose"], "the cup did not move");

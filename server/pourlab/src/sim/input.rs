@@ -8,7 +8,7 @@ use std::time::Instant;
 use liquid::{Pose, World};
 use tokio::sync::oneshot;
 
-use crate::scene_json::SceneJson;
+use crate::scene_json::{MAX_ID_BYTES, SceneJson};
 use crate::snapshot::StateJson;
 use crate::tracker::calibration::RawPose;
 
@@ -115,11 +115,24 @@ pub enum SimError {
     Stopped,
 }
 
+/// An id as an error message shows it: a scene's ids are at most `MAX_ID_BYTES`, so a longer
+/// one (from a URL or a socket message) is cut there rather than echoed back whole.
+fn shown(id: &str) -> String {
+    if id.len() <= MAX_ID_BYTES {
+        return format!("{id:?}");
+    }
+    let mut end = MAX_ID_BYTES;
+    while !id.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{:?}… ({} bytes)", &id[..end], id.len())
+}
+
 impl std::fmt::Display for SimError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            SimError::UnknownContainer(id) => write!(f, "no container with id {id:?}"),
-            SimError::UnknownSource(id) => write!(f, "no source with id {id:?}"),
+            SimError::UnknownContainer(id) => write!(f, "no container with id {}", shown(id)),
+            SimError::UnknownSource(id) => write!(f, "no source with id {}", shown(id)),
             SimError::Fixed(id) => write!(f, "container {id:?} is fixed and cannot be moved"),
             SimError::Held { container, by } => {
                 write!(f, "container {container:?} is held by controller {by}")
@@ -153,4 +166,18 @@ pub struct SimStatus {
 pub struct PathTimes {
     pub start_time: f64,
     pub end_time: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_id_is_shown_cut_at_the_id_bound() {
+        let short = SimError::UnknownContainer("cup".into()).to_string();
+        assert_eq!(short, "no container with id \"cup\"");
+        let long = SimError::UnknownSource("é".repeat(100_000)).to_string();
+        assert!(long.len() < 2 * MAX_ID_BYTES, "{long}");
+        assert!(long.ends_with("… (200000 bytes)"), "{long}");
+    }
 }
