@@ -42,7 +42,9 @@ mod source;
 mod units;
 mod world;
 
-pub use build::{DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES};
+pub use build::{
+    DEFAULT_SEGMENTS, MAX_CONTAINERS, MAX_REGIONS, MAX_SOURCE_RATE_ML_PER_S, MAX_SOURCES,
+};
 pub use container::Container;
 pub use events::ParticleEvent;
 pub use flight::MAX_PARTICLES;

@@ -5,8 +5,9 @@
 //! naming the field that makes it big. Owns the count and the refusal; must not build.
 
 use glam::DVec3;
-use liquid::BoxRegion;
 use liquid::geometry::concave_shapes::{box_regions, concavity_breaks};
+use liquid::geometry::shapes::{MAX_PROFILE_POINTS, MAX_SEGMENTS};
+use liquid::{BoxRegion, MAX_REGIONS};
 
 use super::scene::SceneJson;
 use super::shape::ShapeJson;
@@ -64,10 +65,15 @@ pub fn check_work(scene: &SceneJson, limit: usize) -> Result<(), OverBudget> {
 
 /// The faces of a shape's mesh (over all its regions), or a bound a little above it: what
 /// the shape's parameters give, without building it. A box tree, at most 64 boxes, is
-/// meshed to count them, since its faces are cut on the grid of all its contacts.
+/// meshed to count them, since its faces are cut on the grid of all its contacts. Parameters
+/// the model refuses before it meshes anything (segments or boxes out of range) count
+/// nothing: the build names them with their own error.
 pub fn faces(shape: &ShapeJson) -> usize {
     // Each step up a profile is two triangles per segment; each convex piece adds two caps.
     let lathe = |points: usize, pieces: usize, segments: u32| {
+        if !(3..=MAX_SEGMENTS).contains(&segments) || points > MAX_PROFILE_POINTS {
+            return 0;
+        }
         2 * segments as usize * (points.saturating_sub(1) + pieces)
     };
     match shape {
@@ -97,6 +103,7 @@ pub fn faces(shape: &ShapeJson) -> usize {
         ShapeJson::UTube { .. } | ShapeJson::LVessel { .. } => 64,
         ShapeJson::Mesh { triangles, .. } => triangles.len(),
         ShapeJson::Regions { regions, .. } => regions.iter().map(|r| r.triangles.len()).sum(),
+        ShapeJson::BoxTree { boxes, .. } if boxes.len() > MAX_REGIONS => 0,
         ShapeJson::BoxTree { boxes, mouth } => {
             let regions: Vec<BoxRegion> = boxes
                 .iter()
@@ -191,6 +198,21 @@ mod tests {
                 "{json}: counted {counted}, built {built}"
             );
         }
+    }
+
+    #[test]
+    fn what_the_model_refuses_before_meshing_counts_nothing() {
+        let huge =
+            shape(r#"{"cylinder": {"radius": 0.04, "height": 0.1, "segments": 4000000000}}"#);
+        assert_eq!(faces(&huge), 0);
+        let boxes: Vec<String> = (0..=MAX_REGIONS)
+            .map(|i| format!(r#"{{"min": [0, {i}, 0], "max": [1, {}, 1]}}"#, i + 1))
+            .collect();
+        let many = shape(&format!(
+            r#"{{"box_tree": {{"boxes": [{}]}}}}"#,
+            boxes.join(",")
+        ));
+        assert_eq!(faces(&many), 0);
     }
 
     #[test]
