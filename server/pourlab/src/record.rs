@@ -103,7 +103,9 @@ pub enum Input {
         #[serde(default = "unversioned")]
         model_version: u32,
     },
-    /// A new world: `PUT /api/scene` or a reset.
+    /// A new world: `PUT /api/scene` or a reset. Stamped where the world was swapped in (a
+    /// live one is built off the sim thread while the old world steps on), which is where a
+    /// replay builds and swaps it in.
     Scene(Box<SceneJson>),
     /// A pose from the API (`by: "api"`) or a controller (`by: "ws:SLOT"`).
     Pose {
@@ -210,6 +212,10 @@ pub const MAX_RECORDING_BYTES: u64 = 4 << 30;
 /// that crashed and was restarted) is first renamed aside to `NAME.<unix-seconds>` (or
 /// `NAME.<unix-seconds>.N` if that is taken), and the rename is logged: nothing is lost.
 pub fn start(path: &Path) -> anyhow::Result<(Recorder, RecorderThread)> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+    }
     if let Some(aside) = move_aside(path)? {
         tracing::warn!(
             file = %path.display(),

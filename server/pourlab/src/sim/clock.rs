@@ -9,6 +9,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use super::control::{GRAB_TIMEOUT, Lapse, Move, TRACKER_SILENCE};
+use super::heartbeat::STALLED_AFTER;
 use super::input::{MAX_STEP_REQUEST, SimError, SimInput, SimStatus};
 use super::world_owner::Sim;
 use crate::record::Input;
@@ -27,6 +28,7 @@ impl Sim {
         let mut done: u64 = 0;
         let mut next_frame = Instant::now();
         while !stop.load(Ordering::Relaxed) {
+            self.heartbeat.beat();
             let now = Instant::now();
             if self.paused {
                 self.drain(rx);
@@ -71,9 +73,12 @@ impl Sim {
             } else {
                 clock + step_period.mul_f64((done + 1) as f64)
             };
+            // At most a quarter of the stall limit, so that a slow stream rate never looks
+            // like a stall to `/healthz`.
             let wait = next_step
                 .min(next_frame)
-                .saturating_duration_since(Instant::now());
+                .saturating_duration_since(Instant::now())
+                .min(STALLED_AFTER / 4);
             match rx.recv_timeout(wait) {
                 Ok(input) => self.handle(input),
                 Err(RecvTimeoutError::Timeout) => {}
@@ -175,12 +180,16 @@ impl Sim {
         let mut last_frame = Instant::now();
         for k in 0..steps {
             self.step_once();
-            // Viewers keep seeing progress during a long request.
-            if k % STEPS_BETWEEN_FRAME_CHECKS == STEPS_BETWEEN_FRAME_CHECKS - 1
-                && last_frame.elapsed() >= frame_period
-            {
-                self.publish();
-                last_frame = Instant::now();
+            // Viewers keep seeing progress during a long request, and a shutdown ends it.
+            if k % STEPS_BETWEEN_FRAME_CHECKS == STEPS_BETWEEN_FRAME_CHECKS - 1 {
+                self.heartbeat.beat();
+                if self.stopping.load(Ordering::Relaxed) {
+                    break;
+                }
+                if last_frame.elapsed() >= frame_period {
+                    self.publish();
+                    last_frame = Instant::now();
+                }
             }
         }
         Ok(self.status())
