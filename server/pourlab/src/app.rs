@@ -5,22 +5,33 @@
 use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
-use axum::Router;
+use axum::{Extension, Router, middleware};
 use tokio::sync::watch;
 
 use crate::app_state::{AppState, Inner};
 use crate::config::Config;
+use crate::json::BodyTimeout;
 use crate::metrics::Metrics;
 use crate::record::{self, RecorderThread};
 use crate::sim::{self, Session, SimConfig, SimThread};
 use crate::tracker::Tracker;
 use crate::tracker::calibration::CalibrationStore;
-use crate::{api, web};
+use crate::{api, errors, guard, web};
 
-/// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback.
+/// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback; every
+/// request passes the `Host` and `Origin` checks, every refusal is answered as JSON.
 pub fn app(state: AppState) -> Router {
     let (router, _) = api::routes().split_for_parts();
-    router.fallback(web::static_files).with_state(state)
+    let body_timeout = BodyTimeout(state.limits.body_timeout);
+    router
+        .fallback(web::static_files)
+        .layer(Extension(body_timeout))
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            guard::check_host_and_origin,
+        ))
+        .layer(middleware::from_fn(errors::plain_errors_as_json))
+        .with_state(state)
 }
 
 /// A started world: its thread and the state the router serves.
@@ -70,7 +81,7 @@ impl Server {
         let state = AppState::new(Inner {
             sim: handle,
             metrics,
-            limits: config.limits,
+            limits: config.limits.clone(),
             web_dir: config.web_dir.clone(),
             rate: config.rate,
             stream_rate: config.stream_rate,

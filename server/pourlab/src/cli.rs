@@ -2,13 +2,15 @@
 //! `pourlab health`. Owns argument parsing and turning it into a `Config`; nothing here runs
 //! the server.
 
-use std::net::SocketAddr;
+use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::auth::random_token;
 use crate::config::{Config, Limits};
+use crate::guard::LOOPBACK_HOSTS;
 use crate::tracker::smooth::DEFAULT_TAU_S;
 use crate::tracker::{Binding, TrackerConfig, check_bindings};
 use crate::{record, scenes};
@@ -65,7 +67,8 @@ pub struct ServeArgs {
     /// Directory of the viewer's built files.
     #[arg(long, default_value = "web-client/dist", env = "POURLAB_WEB")]
     pub web: PathBuf,
-    /// Most WebSocket clients at once.
+    /// Most WebSocket clients without the token at once (observers; every client under
+    /// --no-auth); clients with the token have --max-controllers seats of their own.
     #[arg(long, default_value_t = Limits::default().max_clients, env = "POURLAB_MAX_CLIENTS")]
     pub max_clients: usize,
     /// Directory for what the server writes (the tracker's calibration, recordings); created
@@ -95,6 +98,8 @@ pub struct ServeArgs {
     /// lines, for `pourlab replay`; empty: no recording.
     #[arg(long, env = "POURLAB_RECORD")]
     pub record: Option<String>,
+    #[command(flatten)]
+    pub net: NetArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -119,9 +124,12 @@ pub struct ReplayArgs {
     /// Directory of the viewer's built files.
     #[arg(long, default_value = "web-client/dist", env = "POURLAB_WEB")]
     pub web: PathBuf,
-    /// Most WebSocket clients at once.
+    /// Most WebSocket clients without the token at once (observers; every client under
+    /// --no-auth); clients with the token have --max-controllers seats of their own.
     #[arg(long, default_value_t = Limits::default().max_clients, env = "POURLAB_MAX_CLIENTS")]
     pub max_clients: usize,
+    #[command(flatten)]
+    pub net: NetArgs,
 }
 
 /// An empty value (as compose passes for an unset variable) means "not set"; such settings
@@ -191,10 +199,7 @@ impl ServeArgs {
             token,
             web_dir: self.web,
             data_dir: self.data,
-            limits: Limits {
-                max_clients: self.max_clients,
-                ..Limits::default()
-            },
+            limits: self.net.limits(self.bind, self.max_clients)?,
             calibration_file,
             tracker,
             smoothing_s: ms / 1e3,
@@ -226,15 +231,88 @@ impl ReplayArgs {
             web_dir: self.web,
             // A replay writes nothing.
             data_dir: PathBuf::new(),
-            limits: Limits {
-                max_clients: self.max_clients,
-                ..Limits::default()
-            },
+            limits: self.net.limits(self.bind, self.max_clients)?,
             calibration_file: PathBuf::new(),
             tracker: None,
             smoothing_s: recording.smoothing_s,
             record: None,
             replay: Some(recording.entries),
+        })
+    }
+}
+
+/// The HTTP and WebSocket layer's caps, timeouts and allow-lists (docs/security.md, "Settings
+/// and limits"), shared by `serve` and `replay`.
+#[derive(Debug, Args)]
+pub struct NetArgs {
+    /// WebSocket seats kept for clients with the token; observers never take them.
+    #[arg(long, default_value_t = Limits::default().max_controllers as u64, env = "POURLAB_MAX_CONTROLLERS", value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub max_controllers: u64,
+    /// Most WebSocket clients without the token from one address (a class behind one NAT
+    /// shares one).
+    #[arg(long, default_value_t = Limits::default().max_clients_per_address, env = "POURLAB_MAX_CLIENTS_PER_ADDRESS")]
+    pub max_clients_per_address: usize,
+    /// Most open connections (HTTP and WebSocket); more wait to be accepted. Keep it below
+    /// the open-file limit (`ulimit -n`).
+    #[arg(long, default_value_t = Limits::default().max_connections as u64, env = "POURLAB_MAX_CONNECTIONS", value_parser = clap::value_parser!(u64).range(1..=1 << 20))]
+    pub max_connections: u64,
+    /// How long a request's head may take (ms), and so how long a kept-alive connection may
+    /// sit idle between requests.
+    #[arg(long, default_value_t = Limits::default().header_timeout.as_millis() as u64, env = "POURLAB_HEADER_TIMEOUT_MS", value_parser = clap::value_parser!(u64).range(1..))]
+    pub header_timeout_ms: u64,
+    /// How long a request's body may take to arrive (ms).
+    #[arg(long, default_value_t = Limits::default().body_timeout.as_millis() as u64, env = "POURLAB_BODY_TIMEOUT_MS", value_parser = clap::value_parser!(u64).range(1..))]
+    pub body_timeout_ms: u64,
+    /// Other sites' origins (`https://host[:port]`) whose pages may use the API and the
+    /// WebSocket, comma-separated; the server's own origin always may.
+    #[arg(long, env = "POURLAB_ALLOWED_ORIGINS", value_delimiter = ',')]
+    pub allowed_origins: Vec<String>,
+    /// Host names the server answers to, comma-separated, `*` for any. Default: `localhost`,
+    /// `127.0.0.1` and `::1` on a loopback --bind, any otherwise.
+    #[arg(long, env = "POURLAB_ALLOWED_HOSTS", value_delimiter = ',')]
+    pub allowed_hosts: Vec<String>,
+    /// Reverse proxies (IP addresses, comma-separated) whose `X-Forwarded-For` names the
+    /// client's address for --max-clients-per-address.
+    #[arg(long, env = "POURLAB_TRUSTED_PROXIES", value_delimiter = ',')]
+    pub trusted_proxies: Vec<String>,
+}
+
+impl NetArgs {
+    fn limits(self, bind: SocketAddr, max_clients: usize) -> anyhow::Result<Limits> {
+        let listed = |v: Vec<String>| -> Vec<String> {
+            v.into_iter()
+                .map(|s| s.trim().to_ascii_lowercase())
+                .filter(|s| !s.is_empty())
+                .collect()
+        };
+        let hosts = listed(self.allowed_hosts);
+        let allowed_hosts = if hosts.iter().any(|h| h == "*") {
+            None
+        } else if !hosts.is_empty() {
+            Some(hosts)
+        } else if bind.ip().is_loopback() {
+            Some(LOOPBACK_HOSTS.map(String::from).to_vec())
+        } else {
+            None
+        };
+        let trusted_proxies = listed(self.trusted_proxies)
+            .iter()
+            .map(|p| {
+                p.parse::<IpAddr>()
+                    .map_err(|e| anyhow::anyhow!("--trusted-proxies: {p:?}: {e}"))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        Ok(Limits {
+            max_clients,
+            max_controllers: self.max_controllers as usize,
+            max_clients_per_address: self.max_clients_per_address,
+            max_connections: self.max_connections as usize,
+            header_timeout: Duration::from_millis(self.header_timeout_ms),
+            body_timeout: Duration::from_millis(self.body_timeout_ms),
+            allowed_origins: listed(self.allowed_origins),
+            allowed_hosts,
+            trusted_proxies,
+            ..Limits::default()
         })
     }
 }

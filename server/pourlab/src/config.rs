@@ -1,7 +1,8 @@
 //! What a server needs to start, as plain values (the CLI fills it; tests build it directly).
 
-use std::net::SocketAddr;
+use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::time::Duration;
 
 use crate::record::Entry;
 use crate::scene_json::SceneJson;
@@ -35,12 +36,32 @@ pub struct Config {
     pub replay: Option<Vec<Entry>>,
 }
 
-/// WebSocket limits (docs/wire.md).
-#[derive(Clone, Copy, Debug)]
+/// What clients may do: WebSocket seats, HTTP connections and timeouts, and which origins and
+/// hosts are served (docs/security.md, "Settings and limits").
+#[derive(Clone, Debug)]
 pub struct Limits {
+    /// Most clients without the token at once (observers; everyone under `--no-auth`).
     pub max_clients: usize,
     pub max_message_bytes: usize,
     pub max_messages_per_s: u32,
+
+    /// Seats kept for clients with the token, outside `max_clients`: observers never take them.
+    pub max_controllers: usize,
+    /// Most clients without the token from one address (a class behind one NAT shares one).
+    pub max_clients_per_address: usize,
+    /// Most open TCP connections (HTTP and WebSocket); more wait in the listen backlog.
+    pub max_connections: usize,
+    /// How long a request's head may take, counted from when the server waits for it (so
+    /// also how long a kept-alive connection may sit idle between requests).
+    pub header_timeout: Duration,
+    /// How long a request body may take to arrive.
+    pub body_timeout: Duration,
+    /// Origins (`https://host:port`) allowed besides the server's own.
+    pub allowed_origins: Vec<String>,
+    /// Host names (without port) the server answers to; `None`: any.
+    pub allowed_hosts: Option<Vec<String>>,
+    /// Proxies whose `X-Forwarded-For` names the client's address.
+    pub trusted_proxies: Vec<IpAddr>,
 }
 
 impl Default for Limits {
@@ -52,6 +73,17 @@ impl Default for Limits {
             max_message_bytes: 64 << 10,
             // A tracker at 120 Hz plus grabs and taps, twice over.
             max_messages_per_s: 240,
+            // A teacher's few tabs and a tracker bridge or two.
+            max_controllers: 32,
+            // Every viewer of a big class behind one school NAT, two tabs each.
+            max_clients_per_address: 128,
+            // Below the common 1024 open files, with room for the server's own.
+            max_connections: 900,
+            header_timeout: Duration::from_secs(10),
+            body_timeout: Duration::from_secs(30),
+            allowed_origins: Vec::new(),
+            allowed_hosts: None,
+            trusted_proxies: Vec::new(),
         }
     }
 }

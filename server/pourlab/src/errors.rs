@@ -3,7 +3,9 @@
 //! bad input is answered here, never logged as a server fault.
 
 use axum::Json;
-use axum::http::StatusCode;
+use axum::extract::Request;
+use axum::http::{StatusCode, header};
+use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -41,6 +43,15 @@ pub enum ApiError {
     ReadOnly,
     /// A file the request had to write could not be written (the change was not made).
     Storage(String),
+    /// A body that is not declared `application/json`.
+    UnsupportedMediaType,
+    /// The body did not arrive within the body timeout.
+    Timeout,
+    /// The `Origin` of a request that changes something (or opens the WebSocket) is another
+    /// site's (docs/security.md).
+    ForeignOrigin(String),
+    /// The `Host` is not one this server answers to (DNS rebinding).
+    UnknownHost(String),
 }
 
 impl ApiError {
@@ -78,6 +89,28 @@ impl ApiError {
                 "this server replays a recording: it can be watched, not changed".into(),
             ),
             ApiError::Storage(m) => (StatusCode::INTERNAL_SERVER_ERROR, "storage", m.clone()),
+            ApiError::UnsupportedMediaType => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported_media_type",
+                "send the body as `Content-Type: application/json`".into(),
+            ),
+            ApiError::Timeout => (
+                StatusCode::REQUEST_TIMEOUT,
+                "timeout",
+                "the body did not arrive in time".into(),
+            ),
+            ApiError::ForeignOrigin(origin) => (
+                StatusCode::FORBIDDEN,
+                "foreign_origin",
+                format!(
+                    "requests from {origin} may not change this server (see --allowed-origins)"
+                ),
+            ),
+            ApiError::UnknownHost(host) => (
+                StatusCode::FORBIDDEN,
+                "unknown_host",
+                format!("this server does not answer to the host {host:?} (see --allowed-hosts)"),
+            ),
         }
     }
 }
@@ -113,4 +146,44 @@ impl From<SimError> for ApiError {
             SimError::Stopped => ApiError::Unavailable,
         }
     }
+}
+
+/// Largest plain-text refusal read back to be answered as JSON (axum's are a line or two).
+const PLAIN_ERROR_LIMIT: usize = 4096;
+
+/// Middleware: the refusals axum and its extractors answer in plain text (a query string or
+/// path parameter that does not parse, a missing upgrade header, a wrong method) are answered
+/// in the JSON shape of every other error, with the same status, headers and text.
+pub async fn plain_errors_as_json(request: Request, next: Next) -> Response {
+    let response = next.run(request).await;
+    let status = response.status();
+    let is_json = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(b"application/json"));
+    if !(status.is_client_error() || status.is_server_error()) || is_json {
+        return response;
+    }
+    let (mut parts, body) = response.into_parts();
+    let text = axum::body::to_bytes(body, PLAIN_ERROR_LIMIT)
+        .await
+        .map(|b| String::from_utf8_lossy(&b).trim().to_string())
+        .unwrap_or_default();
+    let message = if text.is_empty() {
+        status.canonical_reason().unwrap_or("refused").to_string()
+    } else {
+        text
+    };
+    let error = match status {
+        StatusCode::NOT_FOUND => "not_found",
+        StatusCode::METHOD_NOT_ALLOWED => "method_not_allowed",
+        StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported_media_type",
+        StatusCode::UNPROCESSABLE_ENTITY => "invalid",
+        s if s.is_server_error() => "internal",
+        _ => "bad_request",
+    };
+    let json = Json(ErrorBody { error, message }).into_response();
+    parts.headers.remove(header::CONTENT_LENGTH);
+    parts.headers.extend(json.headers().clone());
+    Response::from_parts(parts, json.into_body())
 }

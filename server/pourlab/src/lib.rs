@@ -6,6 +6,7 @@
 //! - [`sim`]: the thread that owns the world; [`path`]: keyframe paths it applies.
 //! - [`app`]: the router and `Server`, above the handlers; [`app_state`]: the state they share.
 //! - [`api`], [`auth`], [`errors`], [`snapshot`]: the HTTP API, its token, its errors, `/api/state`;
+//!   [`guard`]: the `Host` and `Origin` checks in front of it all;
 //!   [`json`]: reading JSON bodies and files, naming the field at fault.
 //! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`.
 //! - [`metrics`], [`web`]: `/metrics` and the viewer's files; [`health`]: `pourlab health`.
@@ -19,6 +20,7 @@ pub mod auth;
 pub mod cli;
 pub mod config;
 pub mod errors;
+pub mod guard;
 pub mod health;
 pub mod json;
 pub mod metrics;

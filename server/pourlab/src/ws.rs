@@ -22,8 +22,8 @@ use crate::wire::{Frame, merge};
 
 /// A send that takes longer than this means the client has stopped reading: drop it.
 const SEND_TIMEOUT: Duration = Duration::from_secs(10);
-/// What the transport accepts before our own limit gives a close with a reason.
-const TRANSPORT_MAX_MESSAGE: usize = 1 << 20;
+const CLOSE_PROTOCOL: u16 = 1002;
+const CLOSE_INVALID_DATA: u16 = 1007;
 const CLOSE_POLICY: u16 = 1008;
 const CLOSE_TOO_BIG: u16 = 1009;
 const CLOSE_GOING_AWAY: u16 = 1001;
@@ -51,9 +51,10 @@ pub async fn ws_upgrade(
         (Some(expected), Some(given)) if token_matches(expected, &given) => true,
         (Some(_), Some(_)) => return Err(ApiError::Unauthorized),
     };
-    let upgrade = upgrade
-        .max_message_size(TRANSPORT_MAX_MESSAGE)
-        .max_frame_size(TRANSPORT_MAX_MESSAGE);
+    // The transport stops at the limit, before buffering the rest; the reader then closes
+    // with 1009 and a reason (`refusal`).
+    let limit = state.limits.max_message_bytes;
+    let upgrade = upgrade.max_message_size(limit).max_frame_size(limit);
     Ok(upgrade.on_upgrade(move |socket| client(socket, state, controller)))
 }
 
@@ -303,10 +304,21 @@ async fn read(
     slot: Option<u16>,
     replies: mpsc::Sender<Message>,
 ) {
-    let limits = state.limits;
+    let limits = &state.limits;
     let mut window = Instant::now();
     let mut in_window = 0u32;
-    while let Some(Ok(message)) = stream.next().await {
+    while let Some(next) = stream.next().await {
+        let message = match next {
+            Ok(message) => message,
+            Err(e) => {
+                if let Some((code, reason)) = refusal(e, limits.max_message_bytes) {
+                    state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+                    tracing::info!(reason, "WebSocket client closed");
+                    let _ = replies.send(close(code, &reason)).await;
+                }
+                return;
+            }
+        };
         let now = Instant::now();
         if now - window >= Duration::from_secs(1) {
             window = now;
@@ -321,18 +333,6 @@ async fn read(
             );
             tracing::info!(reason, "WebSocket client closed");
             let _ = replies.send(close(CLOSE_POLICY, &reason)).await;
-            return;
-        }
-        let size = match &message {
-            Message::Text(t) => t.len(),
-            Message::Binary(b) => b.len(),
-            _ => 0,
-        };
-        if size > limits.max_message_bytes {
-            state.metrics.clients_refused_total.fetch_add(1, Relaxed);
-            let reason = format!("message over {} bytes", limits.max_message_bytes);
-            tracing::info!(reason, "WebSocket client closed");
-            let _ = replies.send(close(CLOSE_TOO_BIG, &reason)).await;
             return;
         }
         let text = match message {
@@ -355,6 +355,21 @@ async fn read(
         {
             return;
         }
+    }
+}
+
+/// The close code and reason for a read error that is the client's doing (a message over the
+/// limit, text that is not UTF-8, a broken frame); `None` when the connection is simply gone.
+fn refusal(error: axum::Error, max_message_bytes: usize) -> Option<(u16, String)> {
+    use tokio_tungstenite::tungstenite::Error;
+    match *error.into_inner().downcast::<Error>().ok()? {
+        Error::Capacity(_) => Some((
+            CLOSE_TOO_BIG,
+            format!("message over {max_message_bytes} bytes"),
+        )),
+        Error::Utf8(_) => Some((CLOSE_INVALID_DATA, "text that is not UTF-8".into())),
+        Error::Protocol(e) => Some((CLOSE_PROTOCOL, e.to_string())),
+        _ => None,
     }
 }
 

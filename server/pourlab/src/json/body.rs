@@ -1,8 +1,11 @@
-//! The HTTP side of reading JSON: an axum extractor for request bodies with a size limit, and
-//! how a parse error answers (400 malformed, 422 invalid).
+//! The HTTP side of reading JSON: an axum extractor for request bodies declared
+//! `application/json`, with a size limit and a time limit, and how a parse error answers
+//! (400 malformed, 422 invalid).
+
+use std::time::Duration;
 
 use axum::extract::{FromRequest, Request};
-use axum::http::header;
+use axum::http::{HeaderMap, header};
 use serde::de::DeserializeOwned;
 
 use super::{ParseError, from_json};
@@ -20,6 +23,23 @@ impl From<ParseError> for ApiError {
     }
 }
 
+/// How long a body may take to arrive; the router sets it from the settings (request extension).
+#[derive(Clone, Copy, Debug)]
+pub struct BodyTimeout(pub Duration);
+
+/// Without the router's: the default of the settings.
+const DEFAULT_BODY_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// `application/json`, with or without parameters (`; charset=utf-8`). Requiring it keeps
+/// other sites' forms and `text/plain` posts (which need no preflight) out.
+fn declares_json(headers: &HeaderMap) -> bool {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .is_some_and(|v| v.trim().eq_ignore_ascii_case("application/json"))
+}
+
 /// A JSON body read with a size limit; errors name the field (`keyframes[3].t: ...`).
 pub struct JsonBody<T, const LIMIT: usize = BODY_LIMIT>(pub T);
 
@@ -34,13 +54,21 @@ impl<S: Send + Sync, T: DeserializeOwned, const LIMIT: usize> FromRequest<S>
             .get(header::CONTENT_LENGTH)
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.parse::<usize>().ok());
+        if !declares_json(req.headers()) {
+            return Err(ApiError::UnsupportedMediaType);
+        }
         if declared.is_some_and(|n| n > LIMIT) {
             return Err(ApiError::TooLarge { limit: LIMIT });
         }
+        let timeout = req
+            .extensions()
+            .get::<BodyTimeout>()
+            .map_or(DEFAULT_BODY_TIMEOUT, |t| t.0);
         // With the length checked, a body that still fails to buffer went over the limit
         // while streaming (chunked) or broke off; either way it is not read.
-        let bytes = axum::body::to_bytes(req.into_body(), LIMIT)
+        let bytes = tokio::time::timeout(timeout, axum::body::to_bytes(req.into_body(), LIMIT))
             .await
+            .map_err(|_| ApiError::Timeout)?
             .map_err(|_| ApiError::TooLarge { limit: LIMIT })?;
         Ok(JsonBody(from_json(&bytes)?))
     }

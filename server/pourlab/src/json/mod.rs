@@ -6,7 +6,7 @@
 
 pub mod body;
 
-pub use body::{BODY_LIMIT, JsonBody};
+pub use body::{BODY_LIMIT, BodyTimeout, JsonBody};
 
 use serde::de::DeserializeOwned;
 
@@ -29,11 +29,16 @@ impl std::fmt::Display for ParseError {
 
 impl std::error::Error for ParseError {}
 
-/// Reads JSON into `T`, naming the path of the field at fault (`containers[1].shape...`).
+/// Reads exactly one JSON value into `T`, naming the path of the field at fault
+/// (`containers[1].shape...`). Anything but whitespace after the value is a syntax error: a
+/// body or file with two values, or one cut and pasted twice, is not half accepted.
 pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ParseError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    match serde_path_to_error::deserialize::<_, T>(de) {
-        Ok(v) => Ok(v),
+    match serde_path_to_error::deserialize::<_, T>(&mut *de) {
+        Ok(v) => de
+            .end()
+            .map(|()| v)
+            .map_err(|e| ParseError::Syntax(format!("after the JSON value: {e}"))),
         Err(e) => {
             let path = e.path().to_string();
             let inner = e.into_inner();
@@ -49,5 +54,24 @@ pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ParseError> {
                 _ => Err(ParseError::Syntax(format!("{at}{inner}"))),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_after_the_value_is_a_syntax_error() {
+        let e = from_json::<serde_json::Value>(br#"{"position":[0,0,0]} trailing"#).unwrap_err();
+        assert!(
+            matches!(&e, ParseError::Syntax(m) if m.contains("trailing characters")),
+            "{e}"
+        );
+        assert!(from_json::<serde_json::Value>(b"{} {}").is_err());
+        assert_eq!(
+            from_json::<serde_json::Value>(b" {\"a\": 1}\n\t ").unwrap(),
+            serde_json::json!({"a": 1})
+        );
     }
 }
