@@ -10,6 +10,7 @@ use pourlab_e2e::{Pourlab, binary, http};
 use serde_json::json;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
+use std::time::Duration;
 use tokio_tungstenite::tungstenite::Message;
 
 #[tokio::test]
@@ -50,7 +51,10 @@ async fn text_after_a_json_message_is_malformed() {
     ))
     .await
     .unwrap();
-    let reply = text(&mut ws).await;
+    // Frames keep coming: a server that took the grab would never answer in text.
+    let reply = tokio::time::timeout(Duration::from_secs(10), text(&mut ws))
+        .await
+        .expect("an error message");
     assert_eq!(reply["error"], "malformed_json", "{reply}");
     assert!(
         reply["message"].as_str().unwrap().contains("trailing"),
@@ -121,7 +125,9 @@ async fn a_message_of_any_size_over_the_limit_gets_close_1009() {
         let mut ws = client::connect(&server.ws_url(server.token.as_deref())).await;
         hello(&mut ws).await;
         let message = json!({"type": "grab", "container": "x".repeat(size)});
-        let _ = ws.send(Message::Text(message.to_string().into())).await;
+        // A server that stops reading must not hang the test: the close is what counts.
+        let sending = ws.send(Message::Text(message.to_string().into()));
+        let _ = tokio::time::timeout(Duration::from_secs(10), sending).await;
         let (code, reason) = closed(&mut ws).await;
         assert_eq!(code, 1009, "{size} bytes: {reason}");
         assert!(reason.contains("65536"), "{reason}");
