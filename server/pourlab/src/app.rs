@@ -5,8 +5,10 @@
 use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
+use axum::http::{HeaderName, HeaderValue};
 use axum::{Extension, Router, middleware};
 use tokio::sync::watch;
+use tower_http::set_header::SetResponseHeaderLayer;
 
 use crate::app_state::{AppState, Inner};
 use crate::config::Config;
@@ -18,20 +20,35 @@ use crate::tracker::Tracker;
 use crate::tracker::calibration::CalibrationStore;
 use crate::{api, errors, guard, web};
 
+/// Sent with every answer (docs/security.md): no token in a `Referer`, no guessing a type
+/// from content, no framing of the viewer by another page (clickjacking the cup).
+const SECURITY_HEADERS: [(&str, &str); 4] = [
+    ("referrer-policy", "no-referrer"),
+    ("x-content-type-options", "nosniff"),
+    ("content-security-policy", "frame-ancestors 'none'"),
+    ("x-frame-options", "DENY"),
+];
+
 /// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback; every
 /// request passes the `Host` and `Origin` checks, every refusal is answered as JSON.
 pub fn app(state: AppState) -> Router {
     let (router, _) = api::routes().split_for_parts();
     let body_timeout = BodyTimeout(state.limits.body_timeout);
-    router
+    let mut router = router
         .fallback(web::static_files)
         .layer(Extension(body_timeout))
         .layer(middleware::from_fn_with_state(
             state.clone(),
             guard::check_host_and_origin,
         ))
-        .layer(middleware::from_fn(errors::plain_errors_as_json))
-        .with_state(state)
+        .layer(middleware::from_fn(errors::plain_errors_as_json));
+    for (name, value) in SECURITY_HEADERS {
+        router = router.layer(SetResponseHeaderLayer::if_not_present(
+            HeaderName::from_static(name),
+            HeaderValue::from_static(value),
+        ));
+    }
+    router.with_state(state)
 }
 
 /// A started world: its thread and the state the router serves.
