@@ -64,6 +64,9 @@ fn start_server() -> (Child, String) {
             "--no-auth",
             "--max-clients",
             "2000",
+            // Every client of the bench comes from 127.0.0.1.
+            "--max-clients-per-address",
+            "2000",
             "--web",
             "/nonexistent",
         ])

@@ -2,7 +2,7 @@
 //! `Server::start`, which builds the world and its thread, the tracker and the recorder. Owns
 //! wiring only; the handlers below it share `app_state::AppState`, never this module.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use anyhow::Context;
 use axum::http::{HeaderName, HeaderValue};
@@ -15,6 +15,7 @@ use crate::config::Config;
 use crate::json::BodyTimeout;
 use crate::metrics::Metrics;
 use crate::record::{self, RecorderThread};
+use crate::seats::Seats;
 use crate::sim::{self, Session, SimConfig, SimThread};
 use crate::tracker::Tracker;
 use crate::tracker::calibration::CalibrationStore;
@@ -104,10 +105,11 @@ impl Server {
             stream_rate: config.stream_rate,
             token: config.token.clone(),
             shutdown: shutdown_rx,
-            slots: Mutex::new(vec![
-                false;
-                config.limits.max_clients.min(usize::from(u16::MAX - 1))
-            ]),
+            // Under --no-auth every client controls; in a replay none does.
+            seats: Seats::new(
+                &config.limits,
+                config.token.is_none() && config.replay.is_none(),
+            ),
             read_only: config.replay.is_some(),
             calibration,
             tracker: tracker.as_ref().map(Tracker::view),

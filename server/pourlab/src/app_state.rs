@@ -1,15 +1,16 @@
-//! The state every handler shares: the sim's handle, limits, the token, the controller slots,
+//! The state every handler shares: the sim's handle, limits, the token, the WebSocket seats,
 //! the tracker's view. Sits below the handlers (`api`, `ws`, `web`, `auth`, `tracker::api`),
 //! which import it; it imports none of them. Must not build the router or start threads
 //! (`app` does).
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use tokio::sync::watch;
 
 use crate::config::Limits;
 use crate::metrics::Metrics;
+use crate::seats::Seats;
 use crate::sim::SimHandle;
 use crate::tracker::TrackerView;
 use crate::tracker::calibration::CalibrationStore;
@@ -28,8 +29,8 @@ pub struct Inner {
     pub(crate) token: Option<String>,
     /// Turns true when the server stops: sockets close themselves.
     pub shutdown: watch::Receiver<bool>,
-    /// Which controller slots (the `holder` numbers of the wire format) are taken.
-    pub slots: Mutex<Vec<bool>>,
+    /// The WebSocket seats and controller slots (the `holder` numbers of the wire format).
+    pub seats: Seats,
     /// A replay: every request that would change the world is refused.
     pub read_only: bool,
     pub calibration: Arc<CalibrationStore>,

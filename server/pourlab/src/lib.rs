@@ -8,8 +8,10 @@
 //! - [`api`], [`auth`], [`errors`], [`snapshot`]: the HTTP API, its token, its errors, `/api/state`;
 //!   [`guard`]: the `Host` and `Origin` checks in front of it all;
 //!   [`json`]: reading JSON bodies and files, naming the field at fault.
-//! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`.
+//! - [`ws`], [`wire`]: the WebSocket and the wire format of `docs/wire.md`; [`seats`]: who gets
+//!   a WebSocket seat, [`client_addr`]: from which address.
 //! - [`metrics`], [`web`]: `/metrics` and the viewer's files; [`health`]: `pourlab health`.
+//! - [`serve_loop`]: accepting connections, with their cap and timeouts.
 //! - [`tracker`]: the ISOTRAK II driver, its calibration and `/api/tracker`.
 //! - [`record`]: recorded sessions (`--record`) and their replay (`pourlab replay`).
 
@@ -18,6 +20,7 @@ pub mod app;
 pub mod app_state;
 pub mod auth;
 pub mod cli;
+pub mod client_addr;
 pub mod config;
 pub mod errors;
 pub mod guard;
@@ -28,6 +31,8 @@ pub mod path;
 pub mod record;
 pub mod scene_json;
 pub mod scenes;
+pub mod seats;
+pub mod serve_loop;
 pub mod sim;
 pub mod snapshot;
 pub mod tracker;
@@ -35,8 +40,7 @@ pub mod web;
 pub mod wire;
 pub mod ws;
 
-use axum::serve::ListenerExt;
-use std::future::{Future, IntoFuture};
+use std::future::Future;
 use std::io::Write;
 use std::time::Duration;
 
@@ -72,18 +76,12 @@ pub async fn run(
     std::io::stdout().flush()?;
     tracing::info!(%addr, rate = config.rate, stream_rate = config.stream_rate, "serving");
 
-    let mut stopping = server.state.shutdown.clone();
-    // Frames are small and latency matters more than packing them: no Nagle delay.
-    let listener = listener.tap_io(|tcp| {
-        if let Err(e) = tcp.set_nodelay(true) {
-            tracing::debug!("TCP_NODELAY: {e}");
-        }
-    });
-    let serve = axum::serve(listener, app(server.state.clone()))
-        .with_graceful_shutdown(async move {
-            let _ = stopping.wait_for(|stop| *stop).await;
-        })
-        .into_future();
+    let serve = serve_loop::serve(
+        listener,
+        app(server.state.clone()),
+        config.limits.clone(),
+        server.state.shutdown.clone(),
+    );
     let mut serve = tokio::spawn(serve);
     let served = tokio::select! {
         _ = shutdown => {
@@ -94,14 +92,14 @@ pub async fn run(
                 Err(_) => {
                     tracing::warn!("connections still open after {DRAIN_TIMEOUT:?}; closing them");
                     serve.abort();
-                    Ok(Ok(()))
+                    Ok(())
                 }
             }
         }
         r = &mut serve => r,
     };
     server.stop();
-    served??;
+    served?;
     tracing::info!("stopped");
     Ok(())
 }

@@ -16,7 +16,9 @@ use tokio::sync::mpsc;
 
 use crate::app_state::AppState;
 use crate::auth::token_matches;
+use crate::client_addr::ClientAddr;
 use crate::errors::ApiError;
+use crate::seats::{Asking, Seat};
 use crate::sim::{SimError, SimInput};
 use crate::wire::{Frame, merge};
 
@@ -40,22 +42,34 @@ pub struct WsQuery {
         (status = 401, body = crate::errors::ErrorBody)))]
 pub async fn ws_upgrade(
     State(state): State<AppState>,
+    ClientAddr(address): ClientAddr,
     Query(query): Query<WsQuery>,
     upgrade: WebSocketUpgrade,
 ) -> Result<Response, ApiError> {
-    let controller = match (state.token(), query.token) {
-        // A replay has no controllers: everyone watches.
-        _ if state.read_only => false,
-        (None, _) => true,
-        (Some(_), None) => false,
-        (Some(expected), Some(given)) if token_matches(expected, &given) => true,
-        (Some(_), Some(_)) => return Err(ApiError::Unauthorized),
-    };
+    let asking = asking(&state, query.token.as_deref(), address)?;
     // The transport stops at the limit, before buffering the rest; the reader then closes
     // with 1009 and a reason (`refusal`).
     let limit = state.limits.max_message_bytes;
     let upgrade = upgrade.max_message_size(limit).max_frame_size(limit);
-    Ok(upgrade.on_upgrade(move |socket| client(socket, state, controller)))
+    Ok(upgrade.on_upgrade(move |socket| client(socket, state, asking)))
+}
+
+/// The token is checked before any count: a client with it asks for a controller slot, which
+/// observers cannot fill.
+fn asking(
+    state: &AppState,
+    token: Option<&str>,
+    address: Option<std::net::IpAddr>,
+) -> Result<Asking, ApiError> {
+    let anonymous = |controls| Asking::Anonymous { controls, address };
+    match (state.token(), token) {
+        // A replay has no controllers: everyone watches.
+        _ if state.read_only => Ok(anonymous(false)),
+        (None, _) => Ok(anonymous(true)),
+        (Some(_), None) => Ok(anonymous(false)),
+        (Some(expected), Some(given)) if token_matches(expected, given) => Ok(Asking::WithToken),
+        (Some(_), Some(_)) => Err(ApiError::Unauthorized),
+    }
 }
 
 fn close(code: u16, reason: &str) -> Message {
@@ -65,29 +79,37 @@ fn close(code: u16, reason: &str) -> Message {
     }))
 }
 
-/// Counts a client in and out of the gauge, and frees its controller slot.
-struct Seat {
+/// A client's seat, counted in the gauges; dropped when the client is gone, it gives the seat
+/// back and lets go of what the controller held.
+struct Seated {
     state: AppState,
-    slot: Option<u16>,
+    seat: Seat,
 }
 
-impl Drop for Seat {
-    fn drop(&mut self) {
-        self.state.metrics.clients.fetch_sub(1, Relaxed);
-        if let Some(slot) = self.slot {
-            self.state.metrics.controllers.fetch_sub(1, Relaxed);
-            // If the queue is full the grab lapses on its own after its timeout.
-            let _ = self.state.sim.send(SimInput::Disconnect { slot });
-            self.state.slots.lock().expect("slots poisoned")[usize::from(slot)] = false;
+impl Seated {
+    fn take(state: &AppState, asking: Asking) -> Result<Seated, String> {
+        let seat = state.seats.take(asking)?;
+        state.metrics.clients.fetch_add(1, Relaxed);
+        if seat.slot.is_some() {
+            state.metrics.controllers.fetch_add(1, Relaxed);
         }
+        Ok(Seated {
+            state: state.clone(),
+            seat,
+        })
     }
 }
 
-fn take_slot(state: &AppState) -> Option<u16> {
-    let mut slots = state.slots.lock().expect("slots poisoned");
-    let free = slots.iter().position(|taken| !taken)?;
-    slots[free] = true;
-    Some(free as u16)
+impl Drop for Seated {
+    fn drop(&mut self) {
+        self.state.metrics.clients.fetch_sub(1, Relaxed);
+        if let Some(slot) = self.seat.slot {
+            self.state.metrics.controllers.fetch_sub(1, Relaxed);
+            // If the queue is full the grab lapses on its own after its timeout.
+            let _ = self.state.sim.send(SimInput::Disconnect { slot });
+        }
+        self.state.seats.give_back(&self.seat);
+    }
 }
 
 async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
@@ -96,33 +118,20 @@ async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
     let _ = tokio::time::timeout(SEND_TIMEOUT, socket.send(close(CLOSE_POLICY, reason))).await;
 }
 
-async fn client(socket: WebSocket, state: AppState, controller: bool) {
-    let count = state.metrics.clients.fetch_add(1, Relaxed) + 1;
-    // Dropped last, when the client is gone: frees its count and slot.
-    let mut seat = Seat {
-        state: state.clone(),
-        slot: None,
+async fn client(socket: WebSocket, state: AppState, asking: Asking) {
+    // Dropped last, when the client is gone.
+    let seated = match Seated::take(&state, asking) {
+        Ok(seated) => seated,
+        Err(reason) => return refuse(socket, &state, &reason).await,
     };
-    let max = state.limits.max_clients;
-    if count > max as u64 {
-        return refuse(socket, &state, &format!("server full: {max} clients")).await;
-    }
-    if controller {
-        match take_slot(&state) {
-            Some(slot) => {
-                seat.slot = Some(slot);
-                state.metrics.controllers.fetch_add(1, Relaxed);
-            }
-            None => return refuse(socket, &state, "no controller slot free").await,
-        }
-    }
-    tracing::debug!(controller, slot = ?seat.slot, "WebSocket client connected");
+    let slot = seated.seat.slot;
+    tracing::debug!(?slot, "WebSocket client connected");
     let (sink, mut stream) = socket.split();
     // The reader's replies and closes go through the writer, which owns the sink.
     let (replies, replies_rx) = mpsc::channel(16);
-    let mut writer = tokio::spawn(write(sink, state.clone(), seat.slot, replies_rx));
+    let mut writer = tokio::spawn(write(sink, state.clone(), slot, replies_rx));
     tokio::select! {
-        _ = read(&mut stream, &state, seat.slot, replies) => {
+        _ = read(&mut stream, &state, slot, replies) => {
             // Let the writer send its close, and read on until the client answers it: closing
             // with unread input would reset the connection and lose the close frame.
             let _ = tokio::time::timeout(Duration::from_secs(1), &mut writer).await;
