@@ -25,11 +25,13 @@ use crate::config::Limits;
 /// The longest wait between accepts while they fail (out of file descriptors).
 const MAX_BACKOFF: Duration = Duration::from_secs(1);
 const MIN_BACKOFF: Duration = Duration::from_millis(10);
+/// How long a connection gets to finish its request once the server stops.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(1);
 /// During a run of failing accepts, one log line per this long.
 const ERROR_LOG_EVERY: Duration = Duration::from_secs(30);
 
-/// Serves `router` on `listener` until `stopping` turns true, then lets open HTTP requests
-/// finish (WebSockets close themselves on the same signal) and returns when they have.
+/// Serves `router` on `listener` until `stopping` turns true, then gives open HTTP requests
+/// [`SHUTDOWN_GRACE`] to finish (WebSockets close themselves on the same signal) and returns.
 pub async fn serve(
     listener: TcpListener,
     router: Router,
@@ -88,7 +90,8 @@ pub async fn serve(
                 _ = connection.as_mut() => {}
                 _ = stopped(&mut stopping) => {
                     connection.as_mut().graceful_shutdown();
-                    let _ = connection.await;
+                    // A request in flight finishes; a head still arriving is not waited for.
+                    let _ = tokio::time::timeout(SHUTDOWN_GRACE, connection).await;
                 }
             }
         });
