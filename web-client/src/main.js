@@ -12,6 +12,15 @@ import { Api } from './api.js';
 const params = new URLSearchParams(location.search);
 const token = params.get('token') || '';
 
+// Once connected, the token leaves the address bar (and so history, bookmarks and screen
+// shares); the page keeps it in memory for reconnecting.
+function dropTokenFromAddress() {
+  if (!params.has('token')) return;
+  params.delete('token');
+  const query = params.toString();
+  history.replaceState(history.state, '', `${location.pathname}${query ? `?${query}` : ''}${location.hash}`);
+}
+
 const state = createState();
 const canvas = document.getElementById('view');
 const view = new View({ canvas, state, panel: document.getElementById('panel') });
@@ -22,6 +31,7 @@ let interaction = null;
 const connection = new Connection(state, {
   token,
   onHello(hello) {
+    dropTokenFromAddress();
     if (interaction) interaction.finish(false);
     view.build(hello);
     panel.onHello(hello);
