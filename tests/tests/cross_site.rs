@@ -98,6 +98,15 @@ async fn without_auth_cross_site_posts_change_nothing() {
         assert!(matches!(r.status, 403 | 415), "{headers}: {}", r.body);
         assert!(["foreign_origin", "unsupported_media_type"].contains(&r.error_kind().as_str()));
     }
+    let r = send(
+        &server,
+        "POST",
+        "/api/tracker/calibration/capture",
+        "Content-Type: text/plain\r\n",
+        r#"{"station": 1}"#,
+    )
+    .await;
+    assert_eq!(r.status, 415, "the capture's optional body too: {}", r.body);
     server.pause().await;
     let step = server.state().await["step"].clone();
     let r = send(

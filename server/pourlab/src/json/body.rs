@@ -32,7 +32,7 @@ const DEFAULT_BODY_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// `application/json`, with or without parameters (`; charset=utf-8`). Requiring it keeps
 /// other sites' forms and `text/plain` posts (which need no preflight) out.
-fn declares_json(headers: &HeaderMap) -> bool {
+pub fn declares_json(headers: &HeaderMap) -> bool {
     headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::State;
+use axum::http::HeaderMap;
 use glam::DVec3;
 use isotrak::driver::State as DriverState;
 use serde::{Deserialize, Serialize};
@@ -241,14 +242,19 @@ pub const CAPTURE_MAX_AGE: Duration = Duration::from_secs(1);
 pub async fn capture(
     State(state): State<AppState>,
     _: Controller,
+    headers: HeaderMap,
     body: Bytes,
 ) -> Result<Json<CalibrationJson>, ApiError> {
+    let empty = body.iter().all(u8::is_ascii_whitespace);
+    if !empty && !json::body::declares_json(&headers) {
+        return Err(ApiError::UnsupportedMediaType);
+    }
     let Some(view) = state.tracker.clone() else {
         return Err(ApiError::Conflict(
             "no tracker to capture from: start the server with --tracker PATH".into(),
         ));
     };
-    let body: CaptureBody = if body.iter().all(u8::is_ascii_whitespace) {
+    let body: CaptureBody = if empty {
         CaptureBody::default()
     } else {
         json::from_json(&body)?
