@@ -39,7 +39,9 @@ pub struct WsQuery {
 #[utoipa::path(get, path = "/ws", tag = "ws",
     params(("token" = Option<String>, Query, description = "the control token: makes this client a controller")),
     responses((status = 101, description = "switching to the WebSocket protocol of docs/wire.md"),
-        (status = 401, body = crate::errors::ErrorBody)))]
+        (status = 400, body = crate::errors::ErrorBody, description = "no upgrade headers, or a duplicate `token`"),
+        (status = 401, body = crate::errors::ErrorBody),
+        (status = 403, body = crate::errors::ErrorBody, description = "another site's `Origin`")))]
 pub async fn ws_upgrade(
     State(state): State<AppState>,
     ClientAddr(address): ClientAddr,
