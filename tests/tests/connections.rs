@@ -2,11 +2,13 @@
 //! connection is closed after the header timeout, a body that stalls gets 408, connections over
 //! the cap wait instead of taking file descriptors, and when the descriptors run out anyway
 //! accepting backs off (a log line, not one per attempt) and `/healthz` answers again once the
-//! idle connections are gone. A server with such connections open still stops on SIGTERM.
+//! idle connections are gone; a client that stops reading its answer is dropped. A server with
+//! such connections open still stops on SIGTERM.
 
 use std::process::Command;
 use std::time::Duration;
 
+use pourlab_e2e::temp::TempDir;
 use pourlab_e2e::wait::eventually;
 use pourlab_e2e::{Pourlab, binary, http};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -119,6 +121,38 @@ async fn out_of_file_descriptors_the_server_backs_off_and_recovers() {
         "one line per run of failures, not one per attempt ({complaints}):\n{log}"
     );
     assert!(log.contains("Too many open files"), "{log}");
+}
+
+#[tokio::test]
+async fn a_client_that_stops_reading_its_answer_is_dropped() {
+    let dir = TempDir::new("big-web");
+    // Far more than the loopback socket buffers hold, so the server's writes must wait.
+    let size = 48 << 20;
+    std::fs::write(dir.file("big.bin"), vec![7u8; size]).unwrap();
+    let web = dir.path().to_str().unwrap().to_string();
+    let server = Pourlab::start(&["--web", &web, "--write-stall-timeout-ms", "500"]);
+    let mut tcp = TcpStream::connect(server.base.trim_start_matches("http://"))
+        .await
+        .unwrap();
+    tcp.write_all(b"GET /big.bin HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let mut received = 0;
+    let mut buf = vec![0u8; 1 << 16];
+    let read_all = async {
+        loop {
+            match tcp.read(&mut buf).await {
+                Ok(0) | Err(_) => break,
+                Ok(n) => received += n,
+            }
+        }
+    };
+    tokio::time::timeout(Duration::from_secs(20), read_all)
+        .await
+        .expect("the server closed the connection");
+    assert!(received < size, "cut off: {received} of {size} bytes");
+    assert_eq!(server.get("/healthz").await.status, 200);
 }
 
 #[tokio::test]

@@ -263,6 +263,9 @@ pub struct NetArgs {
     /// How long a request's body may take to arrive (ms).
     #[arg(long, default_value_t = Limits::default().body_timeout.as_millis() as u64, env = "POURLAB_BODY_TIMEOUT_MS", value_parser = clap::value_parser!(u64).range(1..))]
     pub body_timeout_ms: u64,
+    /// How long a write may wait for the client to read (ms) before the connection is closed.
+    #[arg(long, default_value_t = Limits::default().write_stall_timeout.as_millis() as u64, env = "POURLAB_WRITE_STALL_TIMEOUT_MS", value_parser = clap::value_parser!(u64).range(1..))]
+    pub write_stall_timeout_ms: u64,
     /// Other sites' origins (`https://host[:port]`) whose pages may use the API and the
     /// WebSocket, comma-separated; the server's own origin always may.
     #[arg(long, env = "POURLAB_ALLOWED_ORIGINS", value_delimiter = ',')]
@@ -309,6 +312,7 @@ impl NetArgs {
             max_connections: self.max_connections as usize,
             header_timeout: Duration::from_millis(self.header_timeout_ms),
             body_timeout: Duration::from_millis(self.body_timeout_ms),
+            write_stall_timeout: Duration::from_millis(self.write_stall_timeout_ms),
             allowed_origins: listed(self.allowed_origins),
             allowed_hosts,
             trusted_proxies,

@@ -56,6 +56,8 @@ pub struct Limits {
     pub header_timeout: Duration,
     /// How long a request body may take to arrive.
     pub body_timeout: Duration,
+    /// How long a write to a client may wait for it to read before the connection is closed.
+    pub write_stall_timeout: Duration,
     /// Origins (`https://host:port`) allowed besides the server's own.
     pub allowed_origins: Vec<String>,
     /// Host names (without port) the server answers to; `None`: any.
@@ -81,6 +83,7 @@ impl Default for Limits {
             max_connections: 900,
             header_timeout: Duration::from_secs(10),
             body_timeout: Duration::from_secs(30),
+            write_stall_timeout: Duration::from_secs(30),
             allowed_origins: Vec::new(),
             allowed_hosts: None,
             trusted_proxies: Vec::new(),

@@ -1,9 +1,11 @@
 //! The accept loop (in place of `axum::serve`, which has neither): at most `max_connections`
 //! open connections, each counted until its socket closes (also after a WebSocket upgrade);
-//! a header-read timeout, which also ends kept-alive connections that sit idle; accept errors
+//! a header-read timeout, which also ends kept-alive connections that sit idle, and a deadline
+//! on writes that make no progress (a client that stopped reading); accept errors
 //! such as "too many open files" back off instead of spinning; the peer's address goes with
 //! every request (`ConnectInfo`). Owns connections only: what a request does is the router's.
 
+use std::future::Future;
 use std::io;
 use std::pin::Pin;
 use std::sync::Arc;
@@ -76,10 +78,7 @@ pub async fn serve(
                 request.extensions_mut().insert(ConnectInfo(peer));
                 request
             });
-        let io = TokioIo::new(Counted {
-            tcp,
-            _permit: permit,
-        });
+        let io = TokioIo::new(Counted::new(tcp, permit, limits.write_stall_timeout));
         let connection = http
             .serve_connection(io, TowerToHyperService::new(service))
             .with_upgrades();
@@ -145,10 +144,50 @@ impl Backoff {
     }
 }
 
-/// A connection's socket with its place under the cap, given back when the socket closes.
+/// A connection's socket with its place under the cap, given back when the socket closes, and
+/// a deadline on writes that make no progress (a client that stopped reading its answer): past
+/// `write_stall` the write fails and the connection closes.
 struct Counted {
     tcp: TcpStream,
     _permit: OwnedSemaphorePermit,
+    write_stall: Duration,
+    /// Runs while a write waits for the client to read.
+    stalled: Option<Pin<Box<tokio::time::Sleep>>>,
+}
+
+impl Counted {
+    fn new(tcp: TcpStream, permit: OwnedSemaphorePermit, write_stall: Duration) -> Counted {
+        Counted {
+            tcp,
+            _permit: permit,
+            write_stall,
+            stalled: None,
+        }
+    }
+
+    /// A write's outcome through the stall deadline: progress clears it, waiting starts it, and
+    /// waiting past it is an error.
+    fn deadline<T>(
+        &mut self,
+        cx: &mut Context<'_>,
+        poll: Poll<io::Result<T>>,
+    ) -> Poll<io::Result<T>> {
+        if poll.is_ready() {
+            self.stalled = None;
+            return poll;
+        }
+        let stall = self.write_stall;
+        let timer = self
+            .stalled
+            .get_or_insert_with(|| Box::pin(tokio::time::sleep(stall)));
+        match timer.as_mut().poll(cx) {
+            Poll::Ready(()) => Poll::Ready(Err(io::Error::new(
+                io::ErrorKind::TimedOut,
+                "the client stopped reading",
+            ))),
+            Poll::Pending => Poll::Pending,
+        }
+    }
 }
 
 impl AsyncRead for Counted {
@@ -167,7 +206,8 @@ impl AsyncWrite for Counted {
         cx: &mut Context<'_>,
         buf: &[u8],
     ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.tcp).poll_write(cx, buf)
+        let poll = Pin::new(&mut self.tcp).poll_write(cx, buf);
+        self.deadline(cx, poll)
     }
 
     fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
@@ -183,7 +223,8 @@ impl AsyncWrite for Counted {
         cx: &mut Context<'_>,
         bufs: &[io::IoSlice<'_>],
     ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.tcp).poll_write_vectored(cx, bufs)
+        let poll = Pin::new(&mut self.tcp).poll_write_vectored(cx, bufs);
+        self.deadline(cx, poll)
     }
 
     fn is_write_vectored(&self) -> bool {
