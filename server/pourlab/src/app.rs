@@ -2,25 +2,54 @@
 //! `Server::start`, which builds the world and its thread, the tracker and the recorder. Owns
 //! wiring only; the handlers below it share `app_state::AppState`, never this module.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use anyhow::Context;
-use axum::Router;
+use axum::http::{HeaderName, HeaderValue};
+use axum::{Extension, Router, middleware};
 use tokio::sync::watch;
+use tower_http::set_header::SetResponseHeaderLayer;
 
 use crate::app_state::{AppState, Inner};
 use crate::config::Config;
+use crate::json::BodyTimeout;
 use crate::metrics::Metrics;
 use crate::record::{self, RecorderThread};
+use crate::seats::Seats;
 use crate::sim::{self, Session, SimConfig, SimThread};
 use crate::tracker::Tracker;
 use crate::tracker::calibration::CalibrationStore;
-use crate::{api, web};
+use crate::{api, errors, guard, web};
 
-/// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback.
+/// Sent with every answer (docs/security.md): no token in a `Referer`, no guessing a type
+/// from content, no framing of the viewer by another page (clickjacking the cup).
+const SECURITY_HEADERS: [(&str, &str); 4] = [
+    ("referrer-policy", "no-referrer"),
+    ("x-content-type-options", "nosniff"),
+    ("content-security-policy", "frame-ancestors 'none'"),
+    ("x-frame-options", "DENY"),
+];
+
+/// The whole HTTP surface: API, WebSocket, and the viewer's files as the fallback; every
+/// request passes the `Host` and `Origin` checks, every refusal is answered as JSON.
 pub fn app(state: AppState) -> Router {
     let (router, _) = api::routes().split_for_parts();
-    router.fallback(web::static_files).with_state(state)
+    let body_timeout = BodyTimeout(state.limits.body_timeout);
+    let mut router = router
+        .fallback(web::static_files)
+        .layer(Extension(body_timeout))
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            guard::check_host_and_origin,
+        ))
+        .layer(middleware::from_fn(errors::plain_errors_as_json));
+    for (name, value) in SECURITY_HEADERS {
+        router = router.layer(SetResponseHeaderLayer::if_not_present(
+            HeaderName::from_static(name),
+            HeaderValue::from_static(value),
+        ));
+    }
+    router.with_state(state)
 }
 
 /// A started world: its thread and the state the router serves.
@@ -78,16 +107,17 @@ impl Server {
         let state = AppState::new(Inner {
             sim: handle,
             metrics,
-            limits: config.limits,
+            limits: config.limits.clone(),
             web_dir: config.web_dir.clone(),
             rate: config.rate,
             stream_rate: config.stream_rate,
             token: config.token.clone(),
             shutdown: shutdown_rx,
-            slots: Mutex::new(vec![
-                false;
-                config.limits.max_clients.min(usize::from(u16::MAX - 1))
-            ]),
+            // Under --no-auth every client controls; in a replay none does.
+            seats: Seats::new(
+                &config.limits,
+                config.token.is_none() && config.replay.is_none(),
+            ),
             read_only: config.replay.is_some(),
             calibration,
             tracker: tracker.as_ref().map(Tracker::view),

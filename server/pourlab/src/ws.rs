@@ -16,14 +16,16 @@ use tokio::sync::mpsc;
 
 use crate::app_state::AppState;
 use crate::auth::token_matches;
+use crate::client_addr::ClientAddr;
 use crate::errors::ApiError;
+use crate::seats::{Asking, Seat};
 use crate::sim::{SimError, SimInput};
 use crate::wire::{Frame, merge};
 
 /// A send that takes longer than this means the client has stopped reading: drop it.
 const SEND_TIMEOUT: Duration = Duration::from_secs(10);
-/// What the transport accepts before our own limit gives a close with a reason.
-const TRANSPORT_MAX_MESSAGE: usize = 1 << 20;
+const CLOSE_PROTOCOL: u16 = 1002;
+const CLOSE_INVALID_DATA: u16 = 1007;
 const CLOSE_POLICY: u16 = 1008;
 const CLOSE_TOO_BIG: u16 = 1009;
 const CLOSE_GOING_AWAY: u16 = 1001;
@@ -37,24 +39,39 @@ pub struct WsQuery {
 #[utoipa::path(get, path = "/ws", tag = "ws",
     params(("token" = Option<String>, Query, description = "the control token: makes this client a controller")),
     responses((status = 101, description = "switching to the WebSocket protocol of docs/wire.md"),
-        (status = 401, body = crate::errors::ErrorBody)))]
+        (status = 400, body = crate::errors::ErrorBody, description = "no upgrade headers, or a duplicate `token`"),
+        (status = 401, body = crate::errors::ErrorBody),
+        (status = 403, body = crate::errors::ErrorBody, description = "another site's `Origin`")))]
 pub async fn ws_upgrade(
     State(state): State<AppState>,
+    ClientAddr(address): ClientAddr,
     Query(query): Query<WsQuery>,
     upgrade: WebSocketUpgrade,
 ) -> Result<Response, ApiError> {
-    let controller = match (state.token(), query.token) {
+    let asking = asking(&state, query.token.as_deref(), address)?;
+    // The transport stops at the limit, before buffering the rest; the reader then closes
+    // with 1009 and a reason (`refusal`).
+    let limit = state.limits.max_message_bytes;
+    let upgrade = upgrade.max_message_size(limit).max_frame_size(limit);
+    Ok(upgrade.on_upgrade(move |socket| client(socket, state, asking)))
+}
+
+/// The token is checked before any count: a client with it asks for a controller slot, which
+/// observers cannot fill.
+fn asking(
+    state: &AppState,
+    token: Option<&str>,
+    address: Option<std::net::IpAddr>,
+) -> Result<Asking, ApiError> {
+    let anonymous = |controls| Asking::Anonymous { controls, address };
+    match (state.token(), token) {
         // A replay has no controllers: everyone watches.
-        _ if state.read_only => false,
-        (None, _) => true,
-        (Some(_), None) => false,
-        (Some(expected), Some(given)) if token_matches(expected, &given) => true,
-        (Some(_), Some(_)) => return Err(ApiError::Unauthorized),
-    };
-    let upgrade = upgrade
-        .max_message_size(TRANSPORT_MAX_MESSAGE)
-        .max_frame_size(TRANSPORT_MAX_MESSAGE);
-    Ok(upgrade.on_upgrade(move |socket| client(socket, state, controller)))
+        _ if state.read_only => Ok(anonymous(false)),
+        (None, _) => Ok(anonymous(true)),
+        (Some(_), None) => Ok(anonymous(false)),
+        (Some(expected), Some(given)) if token_matches(expected, given) => Ok(Asking::WithToken),
+        (Some(_), Some(_)) => Err(ApiError::Unauthorized),
+    }
 }
 
 fn close(code: u16, reason: &str) -> Message {
@@ -64,29 +81,37 @@ fn close(code: u16, reason: &str) -> Message {
     }))
 }
 
-/// Counts a client in and out of the gauge, and frees its controller slot.
-struct Seat {
+/// A client's seat, counted in the gauges; dropped when the client is gone, it gives the seat
+/// back and lets go of what the controller held.
+struct Seated {
     state: AppState,
-    slot: Option<u16>,
+    seat: Seat,
 }
 
-impl Drop for Seat {
-    fn drop(&mut self) {
-        self.state.metrics.clients.fetch_sub(1, Relaxed);
-        if let Some(slot) = self.slot {
-            self.state.metrics.controllers.fetch_sub(1, Relaxed);
-            // If the queue is full the grab lapses on its own after its timeout.
-            let _ = self.state.sim.send(SimInput::Disconnect { slot });
-            self.state.slots.lock().expect("slots poisoned")[usize::from(slot)] = false;
+impl Seated {
+    fn take(state: &AppState, asking: Asking) -> Result<Seated, String> {
+        let seat = state.seats.take(asking)?;
+        state.metrics.clients.fetch_add(1, Relaxed);
+        if seat.slot.is_some() {
+            state.metrics.controllers.fetch_add(1, Relaxed);
         }
+        Ok(Seated {
+            state: state.clone(),
+            seat,
+        })
     }
 }
 
-fn take_slot(state: &AppState) -> Option<u16> {
-    let mut slots = state.slots.lock().expect("slots poisoned");
-    let free = slots.iter().position(|taken| !taken)?;
-    slots[free] = true;
-    Some(free as u16)
+impl Drop for Seated {
+    fn drop(&mut self) {
+        self.state.metrics.clients.fetch_sub(1, Relaxed);
+        if let Some(slot) = self.seat.slot {
+            self.state.metrics.controllers.fetch_sub(1, Relaxed);
+            // If the queue is full the grab lapses on its own after its timeout.
+            let _ = self.state.sim.send(SimInput::Disconnect { slot });
+        }
+        self.state.seats.give_back(&self.seat);
+    }
 }
 
 async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
@@ -95,33 +120,20 @@ async fn refuse(mut socket: WebSocket, state: &AppState, reason: &str) {
     let _ = tokio::time::timeout(SEND_TIMEOUT, socket.send(close(CLOSE_POLICY, reason))).await;
 }
 
-async fn client(socket: WebSocket, state: AppState, controller: bool) {
-    let count = state.metrics.clients.fetch_add(1, Relaxed) + 1;
-    // Dropped last, when the client is gone: frees its count and slot.
-    let mut seat = Seat {
-        state: state.clone(),
-        slot: None,
+async fn client(socket: WebSocket, state: AppState, asking: Asking) {
+    // Dropped last, when the client is gone.
+    let seated = match Seated::take(&state, asking) {
+        Ok(seated) => seated,
+        Err(reason) => return refuse(socket, &state, &reason).await,
     };
-    let max = state.limits.max_clients;
-    if count > max as u64 {
-        return refuse(socket, &state, &format!("server full: {max} clients")).await;
-    }
-    if controller {
-        match take_slot(&state) {
-            Some(slot) => {
-                seat.slot = Some(slot);
-                state.metrics.controllers.fetch_add(1, Relaxed);
-            }
-            None => return refuse(socket, &state, "no controller slot free").await,
-        }
-    }
-    tracing::debug!(controller, slot = ?seat.slot, "WebSocket client connected");
+    let slot = seated.seat.slot;
+    tracing::debug!(?slot, "WebSocket client connected");
     let (sink, mut stream) = socket.split();
     // The reader's replies and closes go through the writer, which owns the sink.
     let (replies, replies_rx) = mpsc::channel(16);
-    let mut writer = tokio::spawn(write(sink, state.clone(), seat.slot, replies_rx));
+    let mut writer = tokio::spawn(write(sink, state.clone(), slot, replies_rx));
     tokio::select! {
-        _ = read(&mut stream, &state, seat.slot, replies) => {
+        _ = read(&mut stream, &state, slot, replies) => {
             // Let the writer send its close, and read on until the client answers it: closing
             // with unread input would reset the connection and lose the close frame.
             let _ = tokio::time::timeout(Duration::from_secs(1), &mut writer).await;
@@ -303,10 +315,21 @@ async fn read(
     slot: Option<u16>,
     replies: mpsc::Sender<Message>,
 ) {
-    let limits = state.limits;
+    let limits = &state.limits;
     let mut window = Instant::now();
     let mut in_window = 0u32;
-    while let Some(Ok(message)) = stream.next().await {
+    while let Some(next) = stream.next().await {
+        let message = match next {
+            Ok(message) => message,
+            Err(e) => {
+                if let Some((code, reason)) = refusal(e, limits.max_message_bytes) {
+                    state.metrics.clients_refused_total.fetch_add(1, Relaxed);
+                    tracing::info!(reason, "WebSocket client closed");
+                    let _ = replies.send(close(code, &reason)).await;
+                }
+                return;
+            }
+        };
         let now = Instant::now();
         if now - window >= Duration::from_secs(1) {
             window = now;
@@ -321,18 +344,6 @@ async fn read(
             );
             tracing::info!(reason, "WebSocket client closed");
             let _ = replies.send(close(CLOSE_POLICY, &reason)).await;
-            return;
-        }
-        let size = match &message {
-            Message::Text(t) => t.len(),
-            Message::Binary(b) => b.len(),
-            _ => 0,
-        };
-        if size > limits.max_message_bytes {
-            state.metrics.clients_refused_total.fetch_add(1, Relaxed);
-            let reason = format!("message over {} bytes", limits.max_message_bytes);
-            tracing::info!(reason, "WebSocket client closed");
-            let _ = replies.send(close(CLOSE_TOO_BIG, &reason)).await;
             return;
         }
         let text = match message {
@@ -355,6 +366,21 @@ async fn read(
         {
             return;
         }
+    }
+}
+
+/// The close code and reason for a read error that is the client's doing (a message over the
+/// limit, text that is not UTF-8, a broken frame); `None` when the connection is simply gone.
+fn refusal(error: axum::Error, max_message_bytes: usize) -> Option<(u16, String)> {
+    use tokio_tungstenite::tungstenite::Error;
+    match *error.into_inner().downcast::<Error>().ok()? {
+        Error::Capacity(_) => Some((
+            CLOSE_TOO_BIG,
+            format!("message over {max_message_bytes} bytes"),
+        )),
+        Error::Utf8(_) => Some((CLOSE_INVALID_DATA, "text that is not UTF-8".into())),
+        Error::Protocol(e) => Some((CLOSE_PROTOCOL, e.to_string())),
+        _ => None,
     }
 }
 
