@@ -17,6 +17,9 @@ export const FLAG_RESYNC = 2;
 /** A region record's flag bit: the region shows a surface of its own. */
 const REGION_HAS_SURFACE = 1;
 
+/** Why a world was (re)built, as the hello's `reset.reason` says. */
+export const RESET_REASONS = ['start', 'scene', 'reset'];
+
 export const LEDGER_FIELDS = ['initial', 'emitted', 'in_containers', 'in_flight', 'spilled', 'drift'];
 
 // Temporaries of `applyFrame`, one emission at a time; they carry nothing between calls.
@@ -75,6 +78,15 @@ export function createState() {
     slot: -1,
     hello: null,
     helloCount: 0,
+    // Where the world came from (the hello; docs/wire.md "Where the world came from"):
+    // its scene's name, the server's boot id, why it was (re)built ('start' | 'scene' |
+    // 'reset') and by whom ('server' | 'api' | 'replay'); null before a hello says.
+    sceneName: '',
+    bootId: '',
+    resetReason: null,
+    resetBy: null,
+    // The server's own rates from its heartbeat: null while it is measuring, 0 while paused.
+    serverRates: { stepsPerSecond: null, framesPerSecond: null },
     containers: [],
     sources: [],
     gravity: new Float64Array([0, -9.81, 0]),
@@ -109,6 +121,11 @@ export function applyHello(state, hello) {
   state.hello = hello;
   state.helloCount++;
   state.role = hello.role || 'observer';
+  state.sceneName = typeof hello.scene_name === 'string' ? hello.scene_name : '';
+  state.bootId = typeof hello.boot_id === 'string' ? hello.boot_id : '';
+  const reset = hello.reset || {};
+  state.resetReason = RESET_REASONS.includes(reset.reason) ? reset.reason : null;
+  state.resetBy = typeof reset.by === 'string' ? reset.by : null;
   state.slot = Number.isInteger(hello.slot) ? hello.slot : -1;
   state.containers = (hello.containers || []).map(makeContainer);
   state.sources = (hello.sources || []).map((s) => ({ ...s }));

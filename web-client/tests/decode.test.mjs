@@ -104,6 +104,16 @@ test('a frame decodes into the state', () => {
   assert.equal(s.particles.t0[0], 0.5);
 });
 
+test('the hello says where the world came from', () => {
+  const s = createState();
+  assert.equal(s.resetReason, null);
+  assert.deepEqual(s.serverRates, { stepsPerSecond: null, framesPerSecond: null });
+  applyHello(s, { ...HELLO, scene_name: 'thesis', boot_id: '00ff', reset: { reason: 'scene', by: 'api' }, some_later_field: 1 });
+  assert.deepEqual([s.sceneName, s.bootId, s.resetReason, s.resetBy], ['thesis', '00ff', 'scene', 'api']);
+  applyHello(s, { ...HELLO, reset: { reason: 'teleport' } });
+  assert.equal(s.resetReason, null, 'an unknown reason is not passed on');
+});
+
 test('an emission and its end in one frame leave nothing; resync drops the old particles', () => {
   const s = createState();
   applyHello(s, HELLO);

@@ -18,7 +18,7 @@ use crate::path::{MAX_KEYFRAMES, Path};
 use crate::record::{Input, PoseRec};
 use crate::scene_json::SceneJson;
 use crate::tracker::smooth::Smoother;
-use crate::wire::HelloBody;
+use crate::wire::{HelloBody, ResetBy, WorldOrigin, WorldReset};
 
 impl Sim {
     /// Applies `input` and records it; refused without effect (and unrecorded) on error.
@@ -32,7 +32,7 @@ impl Sim {
                 let world = scene
                     .build_world()
                     .map_err(|e| SimError::Invalid(e.to_string()))?;
-                self.apply_scene(world, Arc::new(scene.as_ref().clone()));
+                self.apply_scene(world, Arc::new(scene.as_ref().clone()), ResetBy::Replay);
                 return Ok(());
             }
             Input::Pose {
@@ -139,9 +139,14 @@ impl Sim {
         }
     }
 
-    /// A new world and the scene it came from: every control ends, clients get a new hello.
-    pub fn apply_scene(&mut self, world: World, scene: Arc<SceneJson>) {
+    /// A new world and the scene it came from: every control ends, clients get a new hello
+    /// that says who replaced it and whether it was the same scene again (a reset).
+    pub fn apply_scene(&mut self, world: World, scene: Arc<SceneJson>, by: ResetBy) {
         self.record(self.stamp(), Input::Scene(Box::new(scene.as_ref().clone())));
+        let origin = WorldOrigin {
+            boot_id: self.scene_tx.borrow().hello.boot_id.clone(),
+            reset: WorldReset::replacing(&self.scene, &scene, by),
+        };
         let count = world.containers().len();
         self.world = world;
         self.scene = scene;
@@ -153,8 +158,8 @@ impl Sim {
             hello: HelloBody::new(
                 &self.world,
                 self.scene.clone(),
-                self.config.rate,
-                self.config.stream_rate,
+                origin,
+                (self.config.rate, self.config.stream_rate),
             ),
             scene: self.scene.clone(),
         };

@@ -13,6 +13,7 @@ use super::input::{PathTimes, Reply, SimError, SimInput};
 use super::world_owner::Sim;
 use crate::record::{Input, PoseRec};
 use crate::tracker::calibration::RawPose;
+use crate::wire::ResetBy;
 
 /// Answers an input. A reply whose asker has gone (timed out, disconnected) is simply dropped:
 /// the input was applied or refused all the same.
@@ -105,7 +106,7 @@ impl Sim {
                 scene,
                 reply,
             } => {
-                self.apply_scene(*world, scene);
+                self.apply_scene(*world, scene, ResetBy::Api);
                 answer(reply, Ok(self.status()));
             }
             SimInput::State { reply } => answer(reply, Ok(self.snapshot())),

@@ -47,7 +47,7 @@ use tokio::sync::watch;
 use crate::metrics::Metrics;
 use crate::record::{Input, MODEL_VERSION};
 use crate::scene_json::SceneJson;
-use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER};
+use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER, WorldOrigin};
 use control::Control;
 use gauges::StepGauges;
 use world_owner::Sim;
@@ -98,7 +98,12 @@ pub fn start(
     let (frames_tx, frames) = watch::channel(Arc::new(first));
     let info = SceneInfo {
         generation: FIRST_GENERATION,
-        hello: HelloBody::new(&world, scene.clone(), config.rate, config.stream_rate),
+        hello: HelloBody::new(
+            &world,
+            scene.clone(),
+            WorldOrigin::at_start(),
+            (config.rate, config.stream_rate),
+        ),
         scene: scene.clone(),
     };
     let (scene_tx, scene_rx) = watch::channel(Arc::new(info));

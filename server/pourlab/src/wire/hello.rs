@@ -1,6 +1,6 @@
-//! The JSON hello a client gets on connecting: rates, the scene, and each container's meshes,
-//! regions and sources. The body is the same for every client of a scene; only the role and
-//! slot differ.
+//! The JSON hello a client gets on connecting: rates, the scene and where the world came from
+//! (its name, the server's boot id, why it was reset), and each container's meshes, regions
+//! and sources. The body is the same for every client of a scene; only the role and slot differ.
 
 use liquid::geometry::LevelMethod;
 use liquid::{Cavity, RegionTree, World};
@@ -9,10 +9,94 @@ use std::sync::Arc;
 
 use super::PROTOCOL;
 use crate::scene_json::SceneJson;
+use crate::scenes;
+
+/// Why the world a hello describes was (re)built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResetReason {
+    /// The server started with it.
+    Start,
+    /// Another scene replaced the one before.
+    Scene,
+    /// The same scene was built again (`POST /api/sim/reset`, or a `PUT /api/scene` of it).
+    Reset,
+}
+
+/// Who rebuilt the world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResetBy {
+    /// Its start-up scene.
+    Server,
+    /// The HTTP API.
+    Api,
+    /// A recording being replayed.
+    Replay,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct WorldReset {
+    pub reason: ResetReason,
+    pub by: ResetBy,
+}
+
+impl WorldReset {
+    /// Replacing `before` with `after`: a reset when the scene stays the same.
+    pub fn replacing(before: &SceneJson, after: &SceneJson, by: ResetBy) -> WorldReset {
+        let reason = if before == after {
+            ResetReason::Reset
+        } else {
+            ResetReason::Scene
+        };
+        WorldReset { reason, by }
+    }
+}
+
+/// Where a hello's world came from, beyond the world itself.
+#[derive(Clone, Debug)]
+pub struct WorldOrigin {
+    /// This server process's id: a viewer that sees it change knows the server restarted.
+    pub boot_id: Arc<str>,
+    pub reset: WorldReset,
+}
+
+impl WorldOrigin {
+    /// The start-up world's origin, with a new boot id: the start time and the process id,
+    /// mixed (unique across restarts of one machine, which is all a viewer compares it with).
+    pub fn at_start() -> WorldOrigin {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let mut x = nanos ^ (u64::from(std::process::id()) << 40);
+        // SplitMix64's finaliser, so that ids of close start times look unrelated.
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        x ^= x >> 31;
+        WorldOrigin {
+            boot_id: Arc::from(format!("{x:016x}")),
+            reset: WorldReset {
+                reason: ResetReason::Start,
+                by: ResetBy::Server,
+            },
+        }
+    }
+}
+
+/// A scene's name: the built-in scene it equals, else `custom`.
+pub fn scene_name(scene: &SceneJson) -> String {
+    scenes::BUILT_IN
+        .iter()
+        .find(|b| scenes::load(b.name).is_ok_and(|(json, _)| json == *scene))
+        .map_or_else(|| "custom".to_string(), |b| b.name.to_string())
+}
 
 /// The part of the hello that is the same for every client of a scene.
 #[derive(Debug, Serialize)]
 pub struct HelloBody {
+    pub scene_name: String,
+    pub boot_id: Arc<str>,
+    pub reset: WorldReset,
     pub rate: u32,
     pub stream_rate: u32,
     pub dt: f64,
@@ -121,7 +205,12 @@ fn hello_regions(tree: &RegionTree) -> Vec<HelloRegion> {
 }
 
 impl HelloBody {
-    pub fn new(world: &World, scene: Arc<SceneJson>, rate: u32, stream_rate: u32) -> HelloBody {
+    pub fn new(
+        world: &World,
+        scene: Arc<SceneJson>,
+        origin: WorldOrigin,
+        (rate, stream_rate): (u32, u32),
+    ) -> HelloBody {
         let containers = world
             .containers()
             .iter()
@@ -151,6 +240,9 @@ impl HelloBody {
             })
             .collect();
         HelloBody {
+            scene_name: scene_name(&scene),
+            boot_id: origin.boot_id,
+            reset: origin.reset,
             rate,
             stream_rate,
             dt: world.dt(),
@@ -190,7 +282,7 @@ mod tests {
     fn hello_names_role_and_mouth_faces() {
         let w = world();
         let (json, _) = scenes::load("thesis").unwrap();
-        let body = HelloBody::new(&w, Arc::new(json), 1000, 60);
+        let body = HelloBody::new(&w, Arc::new(json), WorldOrigin::at_start(), (1000, 60));
         let v: serde_json::Value = serde_json::from_str(&body.to_json(Some(2))).unwrap();
         assert_eq!(v["type"], "hello");
         assert_eq!(v["role"], "controller");
@@ -203,10 +295,37 @@ mod tests {
     }
 
     #[test]
+    fn the_hello_names_the_scene_and_why_the_world_was_built() {
+        let w = world();
+        let (json, _) = scenes::load("thesis").unwrap();
+        let start = WorldOrigin::at_start();
+        let body = HelloBody::new(&w, Arc::new(json.clone()), start.clone(), (1000, 60));
+        let v: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
+        assert_eq!(v["scene_name"], "thesis");
+        assert_eq!(v["boot_id"].as_str().unwrap().len(), 16);
+        assert_eq!(
+            v["reset"],
+            serde_json::json!({"reason": "start", "by": "server"})
+        );
+        let (pour, _) = scenes::load("pour").unwrap();
+        let mut changed = json.clone();
+        changed.particles_per_ml += 1.0;
+        assert_eq!(scene_name(&pour), "pour");
+        assert_eq!(scene_name(&changed), "custom");
+        let again = WorldReset::replacing(&json, &json, ResetBy::Api);
+        let other = WorldReset::replacing(&json, &pour, ResetBy::Replay);
+        assert_eq!(again.reason, ResetReason::Reset);
+        assert_eq!(
+            (other.reason, other.by),
+            (ResetReason::Scene, ResetBy::Replay)
+        );
+    }
+
+    #[test]
     fn concave_containers_send_region_meshes() {
         let (json, scene) = scenes::load("concave").unwrap();
         let w = World::new(&scene).unwrap();
-        let body = HelloBody::new(&w, Arc::new(json), 1000, 60);
+        let body = HelloBody::new(&w, Arc::new(json), WorldOrigin::at_start(), (1000, 60));
         let v: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
         let regions = v["containers"][1]["regions"].as_array().unwrap();
         assert_eq!(regions.len(), 3);

@@ -8,7 +8,8 @@ pub mod hello;
 
 pub use frame::{FrameContext, FrameEncoder};
 pub use hello::{
-    HelloBody, HelloContainer, HelloMesh, HelloRegion, HelloSource, level_method_name,
+    HelloBody, HelloContainer, HelloMesh, HelloRegion, HelloSource, ResetBy, ResetReason,
+    WorldOrigin, WorldReset, level_method_name, scene_name,
 };
 
 use bytes::{BufMut, Bytes, BytesMut};
