@@ -237,21 +237,34 @@ pub mod client {
     use tokio_tungstenite::tungstenite::Message;
     use tokio_tungstenite::tungstenite::protocol::CloseFrame;
 
-    pub type Socket = tokio_tungstenite::WebSocketStream<
+    type Stream = tokio_tungstenite::WebSocketStream<
         tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
     >;
 
+    /// A socket and the viewer that applies what arrives on it (docs/wire.md, protocol 3).
+    pub struct Socket {
+        pub stream: Stream,
+        pub viewer: crate::wire::Viewer,
+        /// The welcome (role and slot), once it arrived.
+        pub welcome: Option<serde_json::Value>,
+    }
+
     pub async fn connect(url: &str) -> Socket {
-        tokio_tungstenite::connect_async(url)
+        let stream = tokio_tungstenite::connect_async(url)
             .await
             .unwrap_or_else(|e| panic!("connect {url}: {e}"))
-            .0
+            .0;
+        Socket {
+            stream,
+            viewer: crate::wire::Viewer::default(),
+            welcome: None,
+        }
     }
 
     /// The next message that is not a ping or pong, within `secs`.
     pub async fn next(socket: &mut Socket, secs: u64) -> Option<Message> {
         loop {
-            match tokio::time::timeout(Duration::from_secs(secs), socket.next()).await {
+            match tokio::time::timeout(Duration::from_secs(secs), socket.stream.next()).await {
                 Ok(Some(Ok(Message::Ping(_) | Message::Pong(_)))) => continue,
                 Ok(Some(Ok(m))) => return Some(m),
                 _ => return None,
@@ -259,30 +272,58 @@ pub mod client {
         }
     }
 
+    /// A text message as JSON; a hello is applied to the socket's viewer, a welcome kept.
+    fn note_text(socket: &mut Socket, text: &str) -> serde_json::Value {
+        let v: serde_json::Value = serde_json::from_str(text).expect("JSON text");
+        match v["type"].as_str() {
+            Some("hello") => socket.viewer.hello(&v),
+            Some("welcome") => socket.welcome = Some(v.clone()),
+            _ => {}
+        }
+        v
+    }
+
+    /// The hello (after the welcome), with the welcome's `role` and `slot` added to it: what
+    /// a viewer knows once both arrived.
     pub async fn hello(socket: &mut Socket) -> serde_json::Value {
-        match next(socket, 10).await {
-            Some(Message::Text(t)) => serde_json::from_str(&t).expect("hello JSON"),
-            other => panic!("expected a hello, got {other:?}"),
+        loop {
+            let v = match next(socket, 10).await {
+                Some(Message::Text(t)) => note_text(socket, &t),
+                other => panic!("expected a hello, got {other:?}"),
+            };
+            if v["type"] == "hello" {
+                let mut hello = v;
+                if let Some(w) = &socket.welcome {
+                    hello["role"] = w["role"].clone();
+                    if let Some(slot) = w.get("slot") {
+                        hello["slot"] = slot.clone();
+                    }
+                }
+                return hello;
+            }
         }
     }
 
-    /// The next binary frame, decoded; text messages (errors) are returned as `Err`.
+    /// The next binary frame, applied to the socket's viewer; text messages (errors, a new
+    /// hello) are returned as `Err`.
     pub async fn frame(socket: &mut Socket) -> Result<crate::wire::Frame, serde_json::Value> {
         match next(socket, 10).await {
             Some(Message::Binary(b)) => {
-                Ok(crate::wire::decode(&b).expect("a frame per docs/wire.md"))
+                Ok(socket.viewer.apply(&b).expect("a frame per docs/wire.md"))
             }
-            Some(Message::Text(t)) => Err(serde_json::from_str(&t).expect("JSON text")),
+            Some(Message::Text(t)) => Err(note_text(socket, &t)),
             other => panic!("expected a frame, got {other:?}"),
         }
     }
 
-    /// The next text message, skipping frames.
+    /// The next text message, applying the frames on the way.
     pub async fn text(socket: &mut Socket) -> serde_json::Value {
         loop {
             match next(socket, 10).await {
-                Some(Message::Binary(_)) => continue,
-                Some(Message::Text(t)) => return serde_json::from_str(&t).expect("JSON text"),
+                Some(Message::Binary(b)) => {
+                    socket.viewer.apply(&b).expect("a frame per docs/wire.md");
+                }
+                Some(Message::Text(t)) => return note_text(socket, &t),
                 other => panic!("expected text, got {other:?}"),
             }
         }
@@ -303,6 +344,7 @@ pub mod client {
 
     pub async fn send(socket: &mut Socket, json: serde_json::Value) {
         socket
+            .stream
             .send(Message::Text(json.to_string().into()))
             .await
             .expect("sending");

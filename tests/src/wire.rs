@@ -1,7 +1,13 @@
-//! An independent decoder of the binary frame of `docs/wire.md` (written from the document,
-//! not from the server's encoder), and a viewer-side particle set that applies its events.
+//! An independent decoder of protocol 3 of `docs/wire.md` (written from the document, not from
+//! the server's encoder), and a viewer that applies what it decodes: containers' values field
+//! by field, the particles in flight from their events, the ledger and the server's rates.
 
 use std::collections::HashMap;
+
+pub const PROTOCOL: u8 = 3;
+const POSITION_QUANTUM_M: f64 = 1e-4;
+const VELOCITY_QUANTUM_M_PER_S: f64 = 1e-3;
+const TIME_QUANTUM_S: f64 = 1e-4;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContainerRecord {
@@ -10,47 +16,85 @@ pub struct ContainerRecord {
     pub volume_ml: f32,
     pub max_volume_ml: f32,
     pub surface_y: f32,
+    /// It draws a surface at `surface_y` (convex containers; a concave one's are per region).
+    pub has_surface: bool,
     pub holder: u16,
-    pub surface: Vec<[f32; 3]>,
     /// Concave containers only (section 4).
     pub regions: Vec<RegionRecord>,
+}
+
+impl Default for ContainerRecord {
+    fn default() -> ContainerRecord {
+        ContainerRecord {
+            position: [0.0; 3],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+            volume_ml: 0.0,
+            max_volume_ml: 0.0,
+            surface_y: f32::NAN,
+            has_surface: false,
+            holder: 0xFFFF,
+            regions: Vec::new(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegionRecord {
     pub volume_ml: f32,
     pub level: f32,
-    pub level_group: u16,
-    pub surface_group: u16,
+    pub level_group: u32,
+    /// 0xFFFF without a surface.
+    pub surface_group: u32,
     pub has_surface: bool,
-    pub surface: Vec<[f32; 3]>,
+}
+
+impl Default for RegionRecord {
+    fn default() -> RegionRecord {
+        RegionRecord {
+            volume_ml: 0.0,
+            level: f32::NAN,
+            level_group: 0,
+            surface_group: 0xFFFF,
+            has_surface: false,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Emission {
     pub id: u32,
-    pub p0: [f32; 3],
-    pub v0: [f32; 3],
+    pub p0: [f64; 3],
+    pub v0: [f64; 3],
     pub t0: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct End {
     pub id: u32,
+    /// 0 captured by `container`, 1 landed (`container` is 0xFFFF).
     pub reason: u8,
     pub container: u16,
 }
 
+/// One frame as the viewer has it after applying it: the frame's own header, events and
+/// heartbeat, and every container's values as they now stand.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
     pub flags: u32,
     pub time: f64,
     pub step: u64,
-    /// initial, emitted, in containers, in flight, spilled, drift (mL)
+    /// The header's section bits.
+    pub sections: u32,
+    /// The containers this frame had a record for.
+    pub updated: Vec<usize>,
+    /// initial, emitted, in containers, in flight, spilled, drift (mL): the latest heartbeat's.
     pub ledger: [f64; 6],
+    /// This frame's heartbeat rates (steps/s, frames/s; NaN while the server measures).
+    pub rates: Option<[f64; 2]>,
     pub containers: Vec<ContainerRecord>,
     pub emissions: Vec<Emission>,
     pub ends: Vec<End>,
+    pub bytes: usize,
 }
 
 impl Frame {
@@ -60,6 +104,9 @@ impl Frame {
     pub fn resync(&self) -> bool {
         self.flags & 2 != 0
     }
+    pub fn heartbeat(&self) -> bool {
+        self.rates.is_some()
+    }
 }
 
 struct Reader<'a> {
@@ -67,15 +114,18 @@ struct Reader<'a> {
     at: usize,
 }
 
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let end = self.at + N;
+impl<'a> Reader<'a> {
+    fn bytes(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self.at + n;
         let bytes = self
             .b
             .get(self.at..end)
             .ok_or(format!("frame ends at {} (wanted {end})", self.b.len()))?;
         self.at = end;
-        Ok(bytes.try_into().expect("N bytes"))
+        Ok(bytes)
+    }
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        Ok(self.bytes(N)?.try_into().expect("N bytes"))
     }
     fn u8(&mut self) -> Result<u8, String> {
         Ok(self.take::<1>()?[0])
@@ -95,99 +145,280 @@ impl Reader<'_> {
     fn f64(&mut self) -> Result<f64, String> {
         Ok(f64::from_le_bytes(self.take()?))
     }
-    fn vec3(&mut self) -> Result<[f32; 3], String> {
-        Ok([self.f32()?, self.f32()?, self.f32()?])
+    fn varint(&mut self) -> Result<u64, String> {
+        let (mut v, mut shift) = (0u64, 0);
+        loop {
+            let byte = self.u8()?;
+            v |= u64::from(byte & 0x7f) << shift;
+            if byte < 0x80 {
+                return Ok(v);
+            }
+            shift += 7;
+            if shift > 63 {
+                return Err("varint too long".into());
+            }
+        }
+    }
+    fn signed(&mut self) -> Result<i64, String> {
+        let z = self.varint()?;
+        Ok((z >> 1) as i64 ^ -((z & 1) as i64))
+    }
+    /// A `varint length, body` part, as its own reader.
+    fn part(&mut self) -> Result<Reader<'a>, String> {
+        let len = self.varint()? as usize;
+        Ok(Reader {
+            b: self.bytes(len)?,
+            at: 0,
+        })
+    }
+    fn done(&self) -> bool {
+        self.at == self.b.len()
     }
 }
 
-pub fn decode(b: &[u8]) -> Result<Frame, String> {
-    let mut r = Reader { b, at: 0 };
-    let (version, kind) = (r.u8()?, r.u8()?);
-    if (version, kind) != (2, 1) {
-        return Err(format!("version {version}, kind {kind}"));
-    }
-    let count = r.u16()?;
-    let flags = r.u32()?;
-    let time = r.f64()?;
-    let step = r.u64()?;
-    let mut ledger = [0.0; 6];
-    for v in &mut ledger {
-        *v = r.f64()?;
-    }
-    let mut containers = Vec::new();
-    for _ in 0..count {
-        let position = r.vec3()?;
-        let orientation = [r.f32()?, r.f32()?, r.f32()?, r.f32()?];
-        let (volume_ml, max_volume_ml, surface_y) = (r.f32()?, r.f32()?, r.f32()?);
-        let s = r.u16()?;
-        let holder = r.u16()?;
-        let surface = (0..s).map(|_| r.vec3()).collect::<Result<_, _>>()?;
-        let region_count = r.u16()?;
-        let _reserved = r.u16()?;
-        let regions = (0..region_count)
-            .map(|_| {
-                let (volume_ml, level) = (r.f32()?, r.f32()?);
-                let (level_group, surface_group) = (r.u16()?, r.u16()?);
-                let flags = r.u8()?;
-                let _pad = r.u8()?;
-                let s = r.u16()?;
-                Ok(RegionRecord {
-                    volume_ml,
-                    level,
-                    level_group,
-                    surface_group,
-                    has_surface: flags & 1 != 0,
-                    surface: (0..s).map(|_| r.vec3()).collect::<Result<_, String>>()?,
-                })
+fn round_half_away(x: f64) -> i64 {
+    x.round() as i64
+}
+
+/// What a viewer holds: the hello's taps, every container's values, the particles in flight.
+#[derive(Debug, Default)]
+pub struct Viewer {
+    /// Each tap's quantised position and velocity: its emissions' deltas start there.
+    sources: Vec<([i64; 3], [i64; 3])>,
+    pub containers: Vec<ContainerRecord>,
+    pub ledger: [f64; 6],
+    pub particles: Particles,
+    pub frames: u64,
+}
+
+impl Viewer {
+    /// A new scene: everything is dropped and sized from the hello.
+    pub fn hello(&mut self, hello: &serde_json::Value) {
+        let vec3 = |v: &serde_json::Value, q: f64| -> [i64; 3] {
+            std::array::from_fn(|k| round_half_away(v[k].as_f64().unwrap_or(0.0) / q))
+        };
+        self.sources = hello["sources"]
+            .as_array()
+            .map(|s| {
+                s.iter()
+                    .map(|s| {
+                        (
+                            vec3(&s["position"], POSITION_QUANTUM_M),
+                            vec3(&s["velocity"], VELOCITY_QUANTUM_M_PER_S),
+                        )
+                    })
+                    .collect()
             })
-            .collect::<Result<_, String>>()?;
-        containers.push(ContainerRecord {
-            position,
-            orientation,
-            volume_ml,
-            max_volume_ml,
-            surface_y,
-            holder,
-            surface,
-            regions,
+            .unwrap_or_default();
+        self.containers = hello["containers"]
+            .as_array()
+            .map(|c| {
+                c.iter()
+                    .map(|c| {
+                        let regions = c["regions"].as_array().map_or(0, Vec::len);
+                        ContainerRecord {
+                            regions: vec![
+                                RegionRecord::default();
+                                if regions > 1 { regions } else { 0 }
+                            ],
+                            ..ContainerRecord::default()
+                        }
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        self.particles = Particles::default();
+        self.frames = 0;
+    }
+
+    /// Decodes and applies one binary frame (nothing is applied when it does not decode).
+    pub fn apply(&mut self, b: &[u8]) -> Result<Frame, String> {
+        let mut containers = self.containers.clone();
+        let mut r = Reader { b, at: 0 };
+        let (version, kind) = (r.u8()?, r.u8()?);
+        if (version, kind) != (PROTOCOL, 1) {
+            return Err(format!("version {version}, kind {kind}"));
+        }
+        let flags = u32::from(r.u16()?);
+        let sections = r.u32()?;
+        let time = r.f64()?;
+        let step = r.u64()?;
+        let mut frame = Frame {
+            flags,
+            time,
+            step,
+            sections,
+            updated: Vec::new(),
+            ledger: self.ledger,
+            rates: None,
+            containers: Vec::new(),
+            emissions: Vec::new(),
+            ends: Vec::new(),
+            bytes: b.len(),
+        };
+        for bit in 0..32 {
+            if sections & (1 << bit) == 0 {
+                continue;
+            }
+            let mut s = r.part()?;
+            match bit {
+                0 => frame.updated = read_containers(&mut s, &mut containers)?,
+                1 => self.read_events(&mut s, &mut frame)?,
+                2 => {
+                    for v in &mut frame.ledger {
+                        *v = s.f64()?;
+                    }
+                }
+                3 => frame.rates = Some([s.f64()?, s.f64()?]),
+                // A section this decoder does not know: skipped by its length.
+                _ => continue,
+            }
+            if !s.done() {
+                return Err(format!(
+                    "section {bit}: {} bytes left over",
+                    s.b.len() - s.at
+                ));
+            }
+        }
+        if !r.done() {
+            return Err(format!("{} bytes left over", b.len() - r.at));
+        }
+        self.containers = containers;
+        self.ledger = frame.ledger;
+        self.particles.apply(&frame);
+        self.frames += 1;
+        frame.containers = self.containers.clone();
+        Ok(frame)
+    }
+
+    fn read_events(&self, s: &mut Reader, frame: &mut Frame) -> Result<(), String> {
+        let groups = s.varint()?;
+        for _ in 0..groups {
+            let kind = s.u8()?;
+            match kind {
+                1 | 2 => {
+                    let start = if kind == 1 {
+                        let source = s.varint()? as usize;
+                        *self.sources.get(source).ok_or("unknown source")?
+                    } else {
+                        ([0; 3], [0; 3])
+                    };
+                    read_emissions(s, start, &mut frame.emissions)?;
+                }
+                3 | 4 => {
+                    let container = if kind == 3 {
+                        s.varint()? as u16
+                    } else {
+                        0xFFFF
+                    };
+                    let n = s.varint()?;
+                    let mut id = s.varint()? as i64 - 1;
+                    for _ in 0..n {
+                        id += s.varint()? as i64 + 1;
+                        frame.ends.push(End {
+                            id: id as u32,
+                            reason: u8::from(kind == 4),
+                            container,
+                        });
+                    }
+                }
+                other => return Err(format!("unknown event group {other}")),
+            }
+        }
+        Ok(())
+    }
+}
+
+fn read_emissions(
+    s: &mut Reader,
+    (mut p, mut v): ([i64; 3], [i64; 3]),
+    out: &mut Vec<Emission>,
+) -> Result<(), String> {
+    let n = s.varint()?;
+    let mut id = s.varint()? as i64 - 1;
+    let mut t = s.signed()?;
+    for _ in 0..n {
+        let head = s.varint()?;
+        let z = head >> 2;
+        id += ((z >> 1) as i64 ^ -((z & 1) as i64)) + 1;
+        t += s.signed()?;
+        if head & 1 != 0 {
+            for c in &mut p {
+                *c += s.signed()?;
+            }
+        }
+        if head & 2 != 0 {
+            for c in &mut v {
+                *c += s.signed()?;
+            }
+        }
+        out.push(Emission {
+            id: id as u32,
+            p0: p.map(|q| q as f64 * POSITION_QUANTUM_M),
+            v0: v.map(|q| q as f64 * VELOCITY_QUANTUM_M_PER_S),
+            t0: t as f64 * TIME_QUANTUM_S,
         });
     }
-    let e = r.u32()?;
-    let emissions = (0..e)
-        .map(|_| {
-            Ok(Emission {
-                id: r.u32()?,
-                p0: r.vec3()?,
-                v0: r.vec3()?,
-                t0: r.f64()?,
-            })
-        })
-        .collect::<Result<_, String>>()?;
-    let k = r.u32()?;
-    let ends = (0..k)
-        .map(|_| {
-            let id = r.u32()?;
-            let reason = r.u8()?;
-            let _pad = r.u8()?;
-            Ok(End {
-                id,
-                reason,
-                container: r.u16()?,
-            })
-        })
-        .collect::<Result<_, String>>()?;
-    if r.at != b.len() {
-        return Err(format!("{} bytes left over", b.len() - r.at));
+    Ok(())
+}
+
+fn read_containers(
+    s: &mut Reader,
+    containers: &mut [ContainerRecord],
+) -> Result<Vec<usize>, String> {
+    let n = s.varint()?;
+    let mut updated = Vec::new();
+    for _ in 0..n {
+        let index = s.varint()? as usize;
+        let mask = s.varint()?;
+        let mut f = s.part()?;
+        let c = containers
+            .get_mut(index)
+            .ok_or(format!("no container {index}"))?;
+        if mask & 1 != 0 {
+            c.position = [f.f32()?, f.f32()?, f.f32()?];
+            c.orientation = [f.f32()?, f.f32()?, f.f32()?, f.f32()?];
+        }
+        if mask & 2 != 0 {
+            c.volume_ml = f.f32()?;
+        }
+        if mask & 4 != 0 {
+            c.max_volume_ml = f.f32()?;
+        }
+        if mask & 8 != 0 {
+            c.surface_y = f.f32()?;
+            c.has_surface = f.u8()? & 1 != 0;
+        }
+        if mask & 16 != 0 {
+            c.holder = f.u16()?;
+        }
+        if mask & 32 != 0 {
+            let regions = f.varint()?;
+            for _ in 0..regions {
+                let r = f.varint()? as usize;
+                let rmask = f.varint()?;
+                let mut g = f.part()?;
+                let reg = c.regions.get_mut(r).ok_or(format!("no region {r}"))?;
+                if rmask & 1 != 0 {
+                    reg.volume_ml = g.f32()?;
+                }
+                if rmask & 2 != 0 {
+                    reg.level = g.f32()?;
+                    reg.has_surface = g.u8()? & 1 != 0;
+                }
+                if rmask & 4 != 0 {
+                    reg.level_group = g.varint()? as u32;
+                    reg.surface_group = match g.varint()? {
+                        0 => 0xFFFF,
+                        g => g as u32 - 1,
+                    };
+                }
+            }
+        }
+        // Fields this decoder does not know end the record: its length skips them.
+        updated.push(index);
     }
-    Ok(Frame {
-        flags,
-        time,
-        step,
-        ledger,
-        containers,
-        emissions,
-        ends,
-    })
+    Ok(updated)
 }
 
 /// The particles a viewer believes are in flight, from emissions and ends.

@@ -374,7 +374,7 @@ async fn an_observer_gets_region_meshes_and_region_records() {
     let server = Pourlab::start(&["--scene", "concave"]);
     let mut ws = client::connect(&server.ws_url(None)).await;
     let hello = hello(&mut ws).await;
-    assert_eq!(hello["protocol"], 2);
+    assert_eq!(hello["protocol"], 3);
     let containers = hello["containers"].as_array().unwrap();
     let regions: Vec<usize> = containers
         .iter()
@@ -404,16 +404,15 @@ async fn an_observer_gets_region_meshes_and_region_records() {
         }
     }
     // Frames carry one record per region, whose volumes add up to the container's, and a
-    // surface polygon exactly for the regions with a surface.
+    // surface group exactly for the regions with a surface.
     for _ in 0..5 {
         let frame = frame(&mut ws).await.expect("a frame");
         for (c, record) in frame.containers.iter().enumerate() {
             assert_eq!(record.regions.len(), regions[c]);
-            assert!(record.surface.is_empty(), "surfaces are per region");
+            assert!(!record.has_surface, "surfaces are per region");
             let sum: f32 = record.regions.iter().map(|r| r.volume_ml).sum();
             assert!((sum - record.volume_ml).abs() < 1e-3, "{record:?}");
             for r in &record.regions {
-                assert_eq!(r.has_surface, r.surface.len() >= 3, "{r:?}");
                 assert_eq!(r.has_surface, r.surface_group != 0xFFFF, "{r:?}");
             }
         }

@@ -2,7 +2,7 @@
 //! fixed basin holding 12 L, a movable empty cup): a cup pushed into the basin tilted 45°
 //! fills until its level is the basin's, and turned upright and lifted out keeps what it
 //! scooped; laid on its side wholly under it fills and draws no surface (read from the wire's
-//! surface polygon: `/api/state` has no per-region record for a convex cup). The world is
+//! surface flag: `/api/state` has no per-region record for a convex cup). The world is
 //! paused and stepped over HTTP, and the cup is moved by `PUT` poses close enough together
 //! that each is a glide, never a teleport.
 
@@ -72,9 +72,9 @@ async fn conserved(server: &Pourlab, when: &str) -> Value {
     state
 }
 
-/// The number of vertices of the cup's surface polygon in the first frame at or after the
-/// world's current step.
-async fn cup_surface_vertices(server: &Pourlab, ws: &mut Socket) -> usize {
+/// Whether the cup draws a surface (the wire's flag after its level) as of the first frame at
+/// or after the world's current step.
+async fn cup_draws_a_surface(server: &Pourlab, ws: &mut Socket) -> bool {
     let state = server.state().await;
     let step = state["step"].as_u64().unwrap();
     let index = state["containers"]
@@ -86,7 +86,7 @@ async fn cup_surface_vertices(server: &Pourlab, ws: &mut Socket) -> usize {
     loop {
         let frame = client::frame(ws).await.expect("frames, no errors");
         if frame.step >= step {
-            return frame.containers[index].surface.len();
+            return frame.containers[index].has_surface;
         }
     }
 }
@@ -138,9 +138,8 @@ async fn a_sideways_cup_wholly_under_fills_and_draws_no_surface() {
         (held - capacity).abs() < 1e-3 * capacity,
         "wholly under it is full: {held} of {capacity} mL"
     );
-    assert_eq!(
-        cup_surface_vertices(&server, &mut ws).await,
-        0,
+    assert!(
+        !cup_draws_a_surface(&server, &mut ws).await,
         "no surface is drawn where the cup is wholly under"
     );
     assert_eq!(state["report"]["teleports"], 0, "{}", state["report"]);

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use pourlab_e2e::Pourlab;
 use pourlab_e2e::client::{self, Socket, hello, send};
-use pourlab_e2e::wire::{self, Emission};
+use pourlab_e2e::wire::Emission;
 use serde_json::json;
 use tokio_tungstenite::tungstenite::Message;
 
@@ -23,7 +23,7 @@ async fn read_until(
     loop {
         match client::next(ws, 10).await {
             Some(Message::Binary(b)) => {
-                let frame = wire::decode(&b).expect("a frame per docs/wire.md");
+                let frame = ws.viewer.apply(&b).expect("a frame per docs/wire.md");
                 for e in frame.emissions {
                     first.entry(e.id).or_insert(e);
                 }
@@ -38,10 +38,7 @@ async fn read_until(
 }
 
 fn speed(e: &Emission) -> f64 {
-    e.v0.iter()
-        .map(|v| f64::from(*v).powi(2))
-        .sum::<f64>()
-        .sqrt()
+    e.v0.iter().map(|v| v.powi(2)).sum::<f64>().sqrt()
 }
 
 async fn put_pose(server: &Pourlab, pose: serde_json::Value) {
@@ -143,7 +140,7 @@ async fn a_sixty_hertz_drag_hands_the_drags_speed() {
         during.len()
     );
     for e in during {
-        let v = [f64::from(e.v0[0]), f64::from(e.v0[1]), f64::from(e.v0[2])];
+        let v = e.v0;
         let off = ((v[0] - speed_x).powi(2) + v[1].powi(2) + v[2].powi(2)).sqrt();
         assert!(
             off < 0.1 * speed_x,

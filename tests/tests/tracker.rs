@@ -107,7 +107,7 @@ async fn the_scripted_pour_moves_the_cup_and_survives_a_vanished_port() {
         loop {
             tokio::select! {
                 _ = tick.tick() => send(&mut ws, pose.clone()).await,
-                m = ws.next() => if m.is_none() { break },
+                m = ws.stream.next() => if m.is_none() { break },
             }
         }
     });

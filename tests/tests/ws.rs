@@ -2,8 +2,9 @@
 
 use pourlab_e2e::client::{self, closed, frame, hello, send};
 use pourlab_e2e::state::container;
+use pourlab_e2e::temp::TempDir;
 use pourlab_e2e::wait::eventually;
-use pourlab_e2e::wire::Particles;
+use pourlab_e2e::wire::{Frame, Particles, Viewer};
 use pourlab_e2e::{Pourlab, http};
 use serde_json::json;
 use std::time::{Duration, Instant};
@@ -15,9 +16,10 @@ async fn an_observer_gets_the_hello_then_frames_it_can_decode() {
     let hello = hello(&mut ws).await;
     assert_eq!(
         (hello["type"].as_str(), hello["protocol"].as_u64()),
-        (Some("hello"), Some(2))
+        (Some("hello"), Some(3))
     );
     assert_eq!(hello["role"], "observer");
+    assert_eq!(hello["scene_name"], "thesis");
     assert_eq!(hello["scene"], server.get("/api/scene").await.json());
     assert_eq!(
         (hello["rate"].as_u64(), hello["stream_rate"].as_u64()),
@@ -368,9 +370,13 @@ async fn a_stuck_client_slows_neither_the_world_nor_others() {
     let start_step = server.state().await["step"].as_u64().unwrap();
     let started = Instant::now();
     let mut frames = 0;
+    // Counted, not decoded: the test is of the server's pace, not of this decoder's.
     while started.elapsed() < Duration::from_secs(3) {
-        frame(&mut reader).await.unwrap();
-        frames += 1;
+        if let Some(tokio_tungstenite::tungstenite::Message::Binary(_)) =
+            client::next(&mut reader, 10).await
+        {
+            frames += 1;
+        }
     }
     let elapsed = started.elapsed().as_secs_f64();
     let steps = server.state().await["step"].as_u64().unwrap() - start_step;
@@ -382,4 +388,195 @@ async fn a_stuck_client_slows_neither_the_world_nor_others() {
         steps as f64 > 0.8 * 1000.0 * elapsed,
         "the world ran {steps} steps in {elapsed:.1} s"
     );
+}
+
+/// One still 256-segment cup holding liquid, nothing else.
+fn still_cup_scene(dir: &TempDir) -> String {
+    let scene = json!({
+        "gravity": [0, -9.81, 0], "particles_per_ml": 10, "ground_y": 0, "sources": [],
+        "containers": [{ "id": "cup", "movable": true,
+            "shape": { "cylinder": { "radius": 0.04, "height": 0.1, "segments": 256 } },
+            "pose": { "position": [0, 0, 0] }, "volume_ml": 200 }]
+    });
+    let path = dir.file("still.json");
+    std::fs::write(&path, scene.to_string()).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+const SECTION_LEDGER_AND_RATES: u32 = 4 | 8;
+
+#[tokio::test]
+async fn a_still_scene_sends_only_heartbeats_after_the_full_state() {
+    let dir = TempDir::new("still");
+    let server = Pourlab::start(&["--scene", &still_cup_scene(&dir)]);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    let hello = hello(&mut ws).await;
+    assert_eq!(hello["scene_name"], "custom");
+    let first = frame(&mut ws).await.unwrap();
+    assert!(first.resync() && first.updated == [0], "a full state first");
+    assert!((first.containers[0].volume_ml - 200.0).abs() < 1e-3);
+    assert!(first.containers[0].has_surface);
+    let mut heartbeats = 0;
+    let mut last_step = first.step;
+    while heartbeats < 3 {
+        let f = frame(&mut ws).await.unwrap();
+        assert_eq!(
+            (f.sections, f.emissions.len(), f.ends.len()),
+            (SECTION_LEDGER_AND_RATES, 0, 0),
+            "nothing but the heartbeat: {f:?}"
+        );
+        assert!(f.step > last_step, "time goes on");
+        last_step = f.step;
+        heartbeats += 1;
+    }
+}
+
+/// Everything a viewer holds agrees with `/api/state` (at the wire's f32 precision).
+fn assert_agrees(viewer: &Viewer, last: &Frame, state: &serde_json::Value) {
+    assert_eq!(last.step, state["step"].as_u64().unwrap());
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN) as f32;
+    for (c, json) in viewer
+        .containers
+        .iter()
+        .zip(state["containers"].as_array().unwrap())
+    {
+        let position = json["pose"]["position"].as_array().unwrap();
+        let orientation = json["pose"]["orientation"].as_array().unwrap();
+        assert_eq!(
+            c.position.to_vec(),
+            position.iter().map(f).collect::<Vec<_>>(),
+            "{json}"
+        );
+        assert_eq!(
+            c.orientation.to_vec(),
+            orientation.iter().map(f).collect::<Vec<_>>()
+        );
+        assert_eq!(c.volume_ml, f(&json["volume_ml"]), "{json}");
+        assert_eq!(c.max_volume_ml, f(&json["max_volume_ml"]), "{json}");
+        assert_eq!(
+            c.surface_y.to_bits(),
+            f(&json["surface_y"]).to_bits(),
+            "{json}"
+        );
+        assert_eq!(
+            c.holder,
+            json["holder"].as_u64().map_or(0xFFFF, |h| h as u16)
+        );
+        if let Some(regions) = json["regions"].as_array() {
+            for (r, j) in c.regions.iter().zip(regions) {
+                assert_eq!(r.volume_ml, f(&j["volume_ml"]));
+                assert_eq!(r.level.to_bits(), f(&j["level"]).to_bits());
+                assert_eq!(r.has_surface, j["has_surface"] == true);
+                assert_eq!(u64::from(r.level_group), j["level_group"].as_u64().unwrap());
+                assert_eq!(
+                    r.surface_group,
+                    j["surface_group"].as_u64().map_or(0xFFFF, |g| g as u32)
+                );
+            }
+        }
+    }
+    assert_eq!(
+        viewer.particles.live.len() as u64,
+        state["particles_in_flight"].as_u64().unwrap()
+    );
+}
+
+/// Reads frames until the paused world's step, then until a heartbeat brings its ledger.
+async fn read_to_paused(ws: &mut client::Socket, step: u64) -> Frame {
+    loop {
+        let f = frame(ws).await.unwrap();
+        if f.step == step && f.paused() && f.heartbeat() {
+            return f;
+        }
+    }
+}
+
+#[tokio::test]
+async fn deltas_applied_reproduce_the_full_state() {
+    for scene in ["thesis", "concave"] {
+        let server = Pourlab::start(&["--scene", scene]);
+        let mut ws = client::connect(&server.ws_url(None)).await;
+        hello(&mut ws).await;
+        let movable = if scene == "thesis" { "cup" } else { "bottle" };
+        let path = json!({"keyframes": [
+            {"t": 0.6, "position": [0.2, 0.12, 0.0], "orientation": [0, 0, 0.342, 0.9397]},
+            {"t": 1.2, "position": [0.1, 0.2, 0.0], "orientation": [0, 0, 0.766, 0.6428]}]});
+        let r = server
+            .send(
+                "POST",
+                &format!("/api/containers/{movable}/path"),
+                Some(&path.to_string()),
+            )
+            .await;
+        assert_eq!(r.status, 200, "{}", r.body);
+        let started = Instant::now();
+        while started.elapsed() < Duration::from_millis(1500) {
+            frame(&mut ws).await.unwrap();
+        }
+        server.pause().await;
+        let state = server.state().await;
+        let last = read_to_paused(&mut ws, state["step"].as_u64().unwrap()).await;
+        assert_agrees(&ws.viewer, &last, &state);
+        let l = &state["ledger"];
+        let names = [
+            "initial_ml",
+            "emitted_ml",
+            "in_containers_ml",
+            "in_flight_ml",
+            "spilled_ml",
+            "drift_ml",
+        ];
+        for (v, name) in last.ledger.iter().zip(names) {
+            assert_eq!(*v, l[name].as_f64().unwrap(), "{scene}: {name}");
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_late_joiner_gets_a_full_state() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let mut early = client::connect(&server.ws_url(None)).await;
+    hello(&mut early).await;
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_millis(800) {
+        frame(&mut early).await.unwrap();
+    }
+    let mut late = client::connect(&server.ws_url(None)).await;
+    hello(&mut late).await;
+    let first = frame(&mut late).await.unwrap();
+    assert!(first.resync(), "a full state");
+    assert_eq!(first.updated, [0, 1], "every container");
+    assert!(first.heartbeat(), "with the ledger and rates");
+    assert!(!first.emissions.is_empty(), "and every particle in flight");
+    server.pause().await;
+    let state = server.state().await;
+    let step = state["step"].as_u64().unwrap();
+    for ws in [&mut early, &mut late] {
+        let last = read_to_paused(ws, step).await;
+        assert_agrees(&ws.viewer, &last, &state);
+    }
+}
+
+#[tokio::test]
+async fn the_hello_says_why_the_world_was_built() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    let first = hello(&mut ws).await;
+    assert_eq!(first["reset"], json!({"reason": "start", "by": "server"}));
+    assert_eq!(first["boot_id"].as_str().unwrap().len(), 16);
+    assert_eq!(
+        server.send("POST", "/api/sim/reset", None).await.status,
+        200
+    );
+    let again = client::text(&mut ws).await;
+    assert_eq!(again["reset"], json!({"reason": "reset", "by": "api"}));
+    assert_eq!(again["boot_id"], first["boot_id"], "the same server");
+    let pour = server.get("/api/scenes/pour").await.body;
+    assert_eq!(
+        server.send("PUT", "/api/scene", Some(&pour)).await.status,
+        200
+    );
+    let other = client::text(&mut ws).await;
+    assert_eq!(other["reset"], json!({"reason": "scene", "by": "api"}));
+    assert_eq!(other["scene_name"], "pour");
 }

@@ -2,11 +2,10 @@
 // storage. The socket handler writes it; the animation loop only reads it.
 
 import { ParticleStore } from './particles.js';
+import { Section } from './section.js';
 
-/** Most surface-polygon vertices kept per container or region (the wire allows 65 535). */
-export const MAX_SURFACE = 1024;
 /** The wire protocol this viewer decodes (docs/wire.md). */
-export const PROTOCOL = 2;
+export const PROTOCOL = 3;
 /** A region's surface group when it has no surface. */
 export const NO_GROUP = 0xffff;
 /** A container's holder when no client holds it. */
@@ -14,8 +13,29 @@ export const NO_HOLDER = 0xffff;
 
 export const FLAG_PAUSED = 1;
 export const FLAG_RESYNC = 2;
-/** A region record's flag bit: the region shows a surface of its own. */
-const REGION_HAS_SURFACE = 1;
+const SECTION_CONTAINERS = 1;
+const SECTION_EVENTS = 2;
+const SECTION_LEDGER = 4;
+const SECTION_RATES = 8;
+const HEADER_LEN = 24;
+const CONTAINER_POSE = 1;
+const CONTAINER_VOLUME = 2;
+const CONTAINER_MAX_VOLUME = 4;
+const CONTAINER_LEVEL = 8;
+const CONTAINER_HOLDER = 16;
+const CONTAINER_REGIONS = 32;
+const REGION_VOLUME = 1;
+const REGION_LEVEL = 2;
+const REGION_GROUPS = 4;
+const HAS_SURFACE = 1;
+const GROUP_FROM_SOURCE = 1;
+const GROUP_EMITTED = 2;
+const GROUP_CAPTURED = 3;
+const GROUP_LANDED = 4;
+/** The quanta of particle events: 0.1 mm, 1 mm/s, 0.1 ms. */
+const POSITION_QUANTUM_M = 1e-4;
+const VELOCITY_QUANTUM_M_PER_S = 1e-3;
+const TIME_QUANTUM_S = 1e-4;
 
 /** Why a world was (re)built, as the hello's `reset.reason` says. */
 export const RESET_REASONS = ['start', 'scene', 'reset'];
@@ -25,6 +45,11 @@ export const LEDGER_FIELDS = ['initial', 'emitted', 'in_containers', 'in_flight'
 // Temporaries of `applyFrame`, one emission at a time; they carry nothing between calls.
 const emittedFrom = new Float32Array(3);
 const emittedVelocity = new Float32Array(3);
+const quantP = new Float64Array(3);
+const quantV = new Float64Array(3);
+
+/** Rounds half away from zero, as the server does (docs/wire.md "Encodings"). */
+const roundAway = (x) => Math.sign(x) * Math.round(Math.abs(x));
 
 /** One convex region's liquid (concave containers, section 4), filled by each frame. */
 function makeRegion(spec) {
@@ -37,8 +62,16 @@ function makeRegion(spec) {
     levelGroup: 0,
     surfaceGroup: NO_GROUP,
     surfaceCount: 0,
-    surface: new Float32Array(MAX_SURFACE * 3),
+    section: null,
+    surface: null,
   };
+}
+
+/** The surface polygon's cutter and buffer for a mesh (any size: none is truncated). */
+function withSection(rec, mesh) {
+  rec.section = new Section(mesh || { vertices: [], triangles: [] });
+  rec.surface = new Float32Array(rec.section.capacity * 3);
+  return rec;
 }
 
 function makeContainer(spec) {
@@ -58,13 +91,15 @@ function makeContainer(spec) {
     max_volume_ml: 0,
     surface_y: NaN,
     surfaceCount: 0,
-    surface: new Float32Array(MAX_SURFACE * 3),
+    surface: null,
     holder: NO_HOLDER,
     // A concave container's regions, in the hello's order; frames fill the first
     // `regionCount` (0 for a convex container, whose record says it all).
     concave: regionSpecs.length > 1,
-    regions: regionSpecs.length > 1 ? regionSpecs.map(makeRegion) : [],
-    regionCount: 0,
+    regions: regionSpecs.length > 1 ? regionSpecs.map((r) => withSection(makeRegion(r), r.mesh)) : [],
+    regionCount: regionSpecs.length > 1 ? regionSpecs.length : 0,
+    hasSurface: false,
+    section: null,
   };
 }
 
@@ -100,6 +135,7 @@ export function createState() {
     frameWall: 0,
     prevFrameWall: 0,
     particles: new ParticleStore(),
+    sourceBases: [],
     // Rates measured over ~1 s windows.
     helloWall: 0,
     rateWindowStart: 0,
@@ -120,14 +156,18 @@ export function createState() {
 export function applyHello(state, hello) {
   state.hello = hello;
   state.helloCount++;
-  state.role = hello.role || 'observer';
+  if (hello.role) state.role = hello.role;
+  if (Number.isInteger(hello.slot)) state.slot = hello.slot;
   state.sceneName = typeof hello.scene_name === 'string' ? hello.scene_name : '';
   state.bootId = typeof hello.boot_id === 'string' ? hello.boot_id : '';
   const reset = hello.reset || {};
   state.resetReason = RESET_REASONS.includes(reset.reason) ? reset.reason : null;
   state.resetBy = typeof reset.by === 'string' ? reset.by : null;
-  state.slot = Number.isInteger(hello.slot) ? hello.slot : -1;
-  state.containers = (hello.containers || []).map(makeContainer);
+  state.containers = (hello.containers || []).map((spec) => withSection(makeContainer(spec), spec.mesh));
+  state.sourceBases = (hello.sources || []).map((src) => ({
+    p: (src.position || [0, 0, 0]).map((x) => roundAway(x / POSITION_QUANTUM_M)),
+    v: (src.velocity || [0, 0, 0]).map((x) => roundAway(x / VELOCITY_QUANTUM_M_PER_S)),
+  }));
   state.sources = (hello.sources || []).map((s) => ({ ...s }));
   const g = hello.gravity || [0, -9.81, 0];
   state.gravity[0] = g[0];
@@ -144,130 +184,283 @@ export function applyHello(state, hello) {
   state.particles.clear();
 }
 
+/** The per-client welcome: role and slot (the hello is the same for every client). */
+export function applyWelcome(state, welcome) {
+  state.role = welcome.role || 'observer';
+  state.slot = Number.isInteger(welcome.slot) ? welcome.slot : -1;
+}
+
+/** Reads little-endian values and varints; past the end it throws, so nothing half-applies. */
+class Reader {
+  constructor(dv, start, end) {
+    this.dv = dv;
+    this.o = start;
+    this.end = end;
+  }
+  need(n) {
+    if (this.o + n > this.end) throw RangeError('frame too short');
+  }
+  u8() {
+    this.need(1);
+    return this.dv.getUint8(this.o++);
+  }
+  u16() {
+    this.need(2);
+    const v = this.dv.getUint16(this.o, true);
+    this.o += 2;
+    return v;
+  }
+  f32() {
+    this.need(4);
+    const v = this.dv.getFloat32(this.o, true);
+    this.o += 4;
+    return v;
+  }
+  f64() {
+    this.need(8);
+    const v = this.dv.getFloat64(this.o, true);
+    this.o += 8;
+    return v;
+  }
+  varint() {
+    let v = 0;
+    let scale = 1;
+    for (;;) {
+      const b = this.u8();
+      v += (b & 0x7f) * scale;
+      if (b < 0x80) return v;
+      scale *= 128;
+      if (scale > 2 ** 63) throw RangeError('varint too long');
+    }
+  }
+  signed() {
+    const z = this.varint();
+    return z % 2 === 0 ? z / 2 : -(z + 1) / 2;
+  }
+  /** A `varint length, body` part: returns its end, and checks it fits. */
+  part() {
+    const len = this.varint();
+    this.need(len);
+    return this.o + len;
+  }
+}
+
 /**
  * Decodes one binary frame into `state`. Returns false (and counts it) when the frame is
- * malformed; a malformed frame changes nothing the renderer reads as a pose.
+ * malformed or of another version: it is walked once without applying anything first, so a
+ * bad frame changes nothing.
  */
 export function applyFrame(state, buffer, now) {
   const bytes = buffer.byteLength;
-  if (bytes < 72 || !state.hello) {
+  if (bytes < HEADER_LEN || !state.hello) {
     state.badFrames++;
     return false;
   }
   const dv = new DataView(buffer);
-  if (dv.getUint8(0) !== PROTOCOL || dv.getUint8(1) !== 1 || !layoutOk(dv, bytes)) {
+  if (dv.getUint8(0) !== PROTOCOL || dv.getUint8(1) !== 1) {
     state.badFrames++;
     return false;
   }
-  const count = dv.getUint16(2, true);
-  const flags = dv.getUint32(4, true);
-  const time = dv.getFloat64(8, true);
-  const step = dv.getUint32(16, true) + dv.getUint32(20, true) * 4294967296;
-  const first = state.frames === 0;
-
-  state.prevFrameWall = first ? now : state.frameWall;
-  state.frameWall = now;
-  state.time = time;
-  state.step = step;
-  state.flags = flags;
-  for (let i = 0; i < 6; i++) state.ledger[i] = dv.getFloat64(24 + 8 * i, true);
-
-  let o = 72;
-  const containers = state.containers;
-  for (let c = 0; c < count; c++) {
-    // Record: position 0..12, orientation 12..28, volume 28, max volume 32, surface_y 36,
-    // S at 40, holder at 42, polygon from 44.
-    const rec = c < containers.length ? containers[c] : null;
-    const S = dv.getUint16(o + 40, true);
-    if (rec) {
-      const fresh = !rec.hasPose || first;
-      for (let k = 0; k < 3; k++) {
-        rec.prevPos[k] = fresh ? dv.getFloat32(o + 4 * k, true) : rec.pos[k];
-        rec.pos[k] = dv.getFloat32(o + 4 * k, true);
-      }
-      for (let k = 0; k < 4; k++) {
-        rec.prevQuat[k] = fresh ? dv.getFloat32(o + 12 + 4 * k, true) : rec.quat[k];
-        rec.quat[k] = dv.getFloat32(o + 12 + 4 * k, true);
-      }
-      rec.hasPose = true;
-      rec.volume_ml = dv.getFloat32(o + 28, true);
-      rec.max_volume_ml = dv.getFloat32(o + 32, true);
-      rec.surface_y = dv.getFloat32(o + 36, true);
-      rec.holder = dv.getUint16(o + 42, true);
-      rec.surfaceCount = readPolygon(dv, o + 44, S, rec.surface);
-    }
-    o += 44 + S * 12;
-    o = readRegions(dv, o, rec);
+  try {
+    walk(state, dv, bytes, false, now);
+  } catch {
+    state.badFrames++;
+    return false;
   }
-
-  const particles = state.particles;
-  if (flags & FLAG_RESYNC) particles.clear();
-  const E = dv.getUint32(o, true);
-  o += 4;
-  // Emission: id 0, p0 4..16, v0 16..28, t0 at 28.
-  for (let e = 0; e < E; e++, o += 36) {
-    readVector(dv, o + 4, emittedFrom);
-    readVector(dv, o + 16, emittedVelocity);
-    particles.emit(dv.getUint32(o, true), emittedFrom, emittedVelocity, dv.getFloat64(o + 28, true));
-  }
-  const K = dv.getUint32(o, true);
-  o += 4;
-  // Ends after emissions: ids are never reused after an end, so an end always refers to the
-  // id's latest parabola, even when it was emitted in this same frame (docs/wire.md, viewer notes).
-  for (let k = 0; k < K; k++, o += 8) particles.end(dv.getUint32(o, true));
-
+  walk(state, dv, bytes, true, now);
   state.frames++;
   measureRates(state, now);
   return true;
 }
 
-/**
- * The region records after a container record at `o` (into `rec` when it is known and
- * concave); returns the offset after them. Region record: volume 0, level 4, level group 8,
- * surface group 10, flags 12 (bit 0: has a surface), S at 14, polygon from 16.
- */
-function readRegions(dv, o, rec) {
-  const R = dv.getUint16(o, true);
-  o += 4;
-  const regions = rec ? rec.regions : null;
-  const kept = regions ? Math.min(R, regions.length) : 0;
-  if (rec) rec.regionCount = kept;
-  for (let r = 0; r < R; r++) {
-    const S = dv.getUint16(o + 14, true);
-    if (r < kept) {
-      const reg = regions[r];
-      reg.volume_ml = dv.getFloat32(o, true);
-      reg.level = dv.getFloat32(o + 4, true);
-      reg.levelGroup = dv.getUint16(o + 8, true);
-      reg.surfaceGroup = dv.getUint16(o + 10, true);
-      reg.hasSurface = (dv.getUint8(o + 12) & REGION_HAS_SURFACE) !== 0;
-      reg.surfaceCount = readPolygon(dv, o + 16, S, reg.surface);
+/** Reads the whole frame; writes `state` only when `apply` (after a dry run that did not throw). */
+function walk(state, dv, bytes, apply, now) {
+  const flags = dv.getUint16(2, true);
+  const sections = dv.getUint32(4, true);
+  const r = new Reader(dv, HEADER_LEN, bytes);
+  if (apply) {
+    const first = state.frames === 0;
+    state.prevFrameWall = first ? now : state.frameWall;
+    state.frameWall = now;
+    state.time = dv.getFloat64(8, true);
+    state.step = dv.getUint32(16, true) + dv.getUint32(20, true) * 4294967296;
+    state.flags = flags;
+    if (flags & FLAG_RESYNC) state.particles.clear();
+    // A pose held from one frame to the next interpolates to itself.
+    for (const c of state.containers) {
+      c.prevPos.set(c.pos);
+      c.prevQuat.set(c.quat);
     }
-    o += 16 + S * 12;
   }
-  return o;
+  for (let bit = 0; bit < 32; bit++) {
+    const mask = 2 ** bit;
+    if ((sections & mask) === 0) continue;
+    const end = r.part();
+    if (mask === SECTION_CONTAINERS) readContainers(state, r, end, apply);
+    else if (mask === SECTION_EVENTS) readEvents(state, r, end, apply);
+    else if (mask === SECTION_LEDGER && apply) for (let i = 0; i < 6; i++) state.ledger[i] = r.f64();
+    else if (mask === SECTION_RATES && apply) {
+      const steps = r.f64();
+      const frames = r.f64();
+      state.serverRates = { stepsPerSecond: Number.isNaN(steps) ? null : steps, framesPerSecond: Number.isNaN(frames) ? null : frames };
+    }
+    // Sections this viewer does not know are skipped by their length (the growth rule).
+    if (r.o > end) throw RangeError('section overruns its length');
+    r.o = end;
+  }
 }
 
-/** Walks the frame's variable-length parts: true when every part fits in `bytes`. */
-function layoutOk(dv, bytes) {
-  const count = dv.getUint16(2, true);
-  let o = 72;
-  for (let c = 0; c < count; c++) {
-    if (o + 44 > bytes) return false;
-    o += 44 + dv.getUint16(o + 40, true) * 12;
-    if (o + 4 > bytes) return false;
-    const R = dv.getUint16(o, true);
-    o += 4;
-    for (let r = 0; r < R; r++) {
-      if (o + 16 > bytes) return false;
-      o += 16 + dv.getUint16(o + 14, true) * 12;
+function readContainers(state, r, end, apply) {
+  const n = r.varint();
+  for (let k = 0; k < n; k++) {
+    const index = r.varint();
+    const mask = r.varint();
+    const recordEnd = r.part();
+    const rec = index < state.containers.length ? state.containers[index] : null;
+    const set = apply && rec !== null;
+    let cut = false;
+    if (mask & CONTAINER_POSE) {
+      for (let i = 0; i < 3; i++) {
+        const v = r.f32();
+        if (set) rec.pos[i] = v;
+      }
+      for (let i = 0; i < 4; i++) {
+        const v = r.f32();
+        if (set) rec.quat[i] = v;
+      }
+      if (set && !rec.hasPose) {
+        rec.prevPos.set(rec.pos);
+        rec.prevQuat.set(rec.quat);
+      }
+      if (set) rec.hasPose = true;
+      cut = true;
+    }
+    if (mask & CONTAINER_VOLUME) {
+      const v = r.f32();
+      if (set) rec.volume_ml = v;
+    }
+    if (mask & CONTAINER_MAX_VOLUME) {
+      const v = r.f32();
+      if (set) rec.max_volume_ml = v;
+    }
+    if (mask & CONTAINER_LEVEL) {
+      const y = r.f32();
+      const f = r.u8();
+      if (set) {
+        rec.surface_y = y;
+        rec.hasSurface = (f & HAS_SURFACE) !== 0;
+      }
+      cut = true;
+    }
+    if (mask & CONTAINER_HOLDER) {
+      const h = r.u16();
+      if (set) rec.holder = h;
+    }
+    const regionCuts = mask & CONTAINER_REGIONS ? readRegions(r, set ? rec : null) : false;
+    if (r.o > recordEnd) throw RangeError('record overruns its length');
+    // Fields this viewer does not know end the record: skipped by its length.
+    r.o = recordEnd;
+    if (set) cutSurfaces(rec, cut, cut || regionCuts);
+  }
+  if (r.o > end) throw RangeError('containers overrun their section');
+}
+
+/** The region records of one container record; true when a level changed (cut again). */
+function readRegions(r, rec) {
+  const n = r.varint();
+  let cut = false;
+  for (let k = 0; k < n; k++) {
+    const index = r.varint();
+    const mask = r.varint();
+    const end = r.part();
+    const reg = rec && index < rec.regions.length ? rec.regions[index] : null;
+    if (mask & REGION_VOLUME) {
+      const v = r.f32();
+      if (reg) reg.volume_ml = v;
+    }
+    if (mask & REGION_LEVEL) {
+      const y = r.f32();
+      const f = r.u8();
+      if (reg) {
+        reg.level = y;
+        reg.hasSurface = (f & HAS_SURFACE) !== 0;
+      }
+      cut = true;
+    }
+    if (mask & REGION_GROUPS) {
+      const level = r.varint();
+      const surface = r.varint();
+      if (reg) {
+        reg.levelGroup = level;
+        reg.surfaceGroup = surface === 0 ? NO_GROUP : surface - 1;
+      }
+    }
+    if (r.o > end) throw RangeError('region record overruns its length');
+    r.o = end;
+  }
+  return cut;
+}
+
+/** Cuts the surfaces from the hello's meshes at the container's pose and levels. */
+function cutSurfaces(rec, container, regions) {
+  if (container && !rec.concave) {
+    const show = rec.hasSurface && Number.isFinite(rec.surface_y);
+    rec.surfaceCount = show ? rec.section.cut(rec.pos, rec.quat, rec.surface_y, rec.surface) : 0;
+  }
+  if (regions && rec.concave) {
+    for (const reg of rec.regions) {
+      const show = reg.hasSurface && Number.isFinite(reg.level);
+      reg.surfaceCount = show ? reg.section.cut(rec.pos, rec.quat, reg.level, reg.surface) : 0;
     }
   }
-  if (o + 4 > bytes) return false;
-  o += 4 + dv.getUint32(o, true) * 36;
-  if (o + 4 > bytes) return false;
-  o += 4 + dv.getUint32(o, true) * 8;
-  return o <= bytes;
+}
+
+function readEvents(state, r, end, apply) {
+  const groups = r.varint();
+  const particles = state.particles;
+  for (let g = 0; g < groups; g++) {
+    const kind = r.u8();
+    if (kind === GROUP_FROM_SOURCE || kind === GROUP_EMITTED) {
+      if (kind === GROUP_FROM_SOURCE) {
+        const base = state.sourceBases[r.varint()];
+        if (!base) throw RangeError('unknown source');
+        quantP.set(base.p);
+        quantV.set(base.v);
+      } else {
+        quantP.fill(0);
+        quantV.fill(0);
+      }
+      const n = r.varint();
+      let id = r.varint() - 1;
+      let t = r.signed();
+      for (let k = 0; k < n; k++) {
+        const head = r.varint();
+        const z = Math.floor(head / 4);
+        id += (z % 2 === 0 ? z / 2 : -(z + 1) / 2) + 1;
+        t += r.signed();
+        if (head & 1) for (let c = 0; c < 3; c++) quantP[c] += r.signed();
+        if (head & 2) for (let c = 0; c < 3; c++) quantV[c] += r.signed();
+        if (apply) {
+          for (let c = 0; c < 3; c++) {
+            emittedFrom[c] = quantP[c] * POSITION_QUANTUM_M;
+            emittedVelocity[c] = quantV[c] * VELOCITY_QUANTUM_M_PER_S;
+          }
+          particles.emit(id >>> 0, emittedFrom, emittedVelocity, t * TIME_QUANTUM_S);
+        }
+      }
+    } else if (kind === GROUP_CAPTURED || kind === GROUP_LANDED) {
+      if (kind === GROUP_CAPTURED) r.varint();
+      const n = r.varint();
+      let id = r.varint() - 1;
+      for (let k = 0; k < n; k++) {
+        id += r.varint() + 1;
+        if (apply) particles.end(id >>> 0);
+      }
+    } else {
+      throw RangeError(`unknown event group ${kind}`);
+    }
+  }
+  if (r.o > end) throw RangeError('events overrun their section');
 }
 
 function measureRates(state, now) {
@@ -299,16 +492,3 @@ export function ledgerObject(state) {
   return out;
 }
 
-/** Reads one float32 vector (x, y, z) at `o` into `out`. */
-function readVector(dv, o, out) {
-  out[0] = dv.getFloat32(o, true);
-  out[1] = dv.getFloat32(o + 4, true);
-  out[2] = dv.getFloat32(o + 8, true);
-}
-
-/** Reads `count` vertices (x, y, z float32) at `o` into `out`, at most MAX_SURFACE; returns how many. */
-function readPolygon(dv, o, count, out) {
-  const n = count < MAX_SURFACE ? count : MAX_SURFACE;
-  for (let i = 0, p = o; i < n * 3; i++, p += 4) out[i] = dv.getFloat32(p, true);
-  return n;
-}

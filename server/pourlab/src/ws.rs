@@ -1,7 +1,8 @@
 //! The WebSocket endpoint `/ws` (docs/wire.md): per client, a writer that forwards the
-//! sim's latest frames (merging the few it missed, or asking for a full frame when it fell too
-//! far behind) and a reader that turns controller messages into `SimInput`s. Owns the client
-//! limits. A slow client only slows its own writer: the sim never waits for a socket.
+//! sim's frames (the shared hello and deltas as encoded once; a catch-up merged from the few it
+//! missed, or a full state when it joins or fell too far behind) and a reader that turns
+//! controller messages into `SimInput`s. Owns the client limits. A slow client only slows its
+//! own writer: the sim never waits for a socket.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -18,7 +19,7 @@ use crate::app_state::AppState;
 use crate::auth::token_matches;
 use crate::errors::ApiError;
 use crate::sim::{SimError, SimInput};
-use crate::wire::{Frame, merge};
+use crate::wire::{Frame, merge, welcome_json};
 
 /// A send that takes longer than this means the client has stopped reading: drop it.
 const SEND_TIMEOUT: Duration = Duration::from_secs(10);
@@ -163,6 +164,7 @@ async fn send(sink: &mut Sink, state: &AppState, message: Message) -> bool {
 
 /// Where this client is in the frame stream.
 struct Cursor {
+    /// 0 before its first hello: it has not been welcomed yet.
     generation: u64,
     seq: u64,
     need_full: bool,
@@ -215,8 +217,9 @@ async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
     let _ = shutdown.wait_for(|stop| *stop).await;
 }
 
-/// What to send for the latest frame: a hello on a new scene, then the frame itself, the
-/// frames missed merged into one, or (when they are gone) a full frame once one is made.
+/// What to send for the latest frame: the welcome first, a hello on a new scene, then the
+/// frame itself (nothing when it is empty), the frames missed merged into one, or (when they
+/// are gone) a full frame once one is made.
 fn next_messages(
     state: &AppState,
     slot: Option<u16>,
@@ -225,9 +228,13 @@ fn next_messages(
 ) -> Vec<Message> {
     let metrics = &state.metrics;
     let mut out = Vec::new();
+    if at.generation == 0 {
+        out.push(Message::Text(Utf8Bytes::from(welcome_json(slot))));
+    }
     if frame.generation > at.generation {
         let info = state.sim.scene.borrow().clone();
-        out.push(Message::Text(Utf8Bytes::from(info.hello.to_json(slot))));
+        // The same bytes for every client of the scene (a clone shares them).
+        out.push(Message::Text(info.hello_text.clone()));
         *at = Cursor {
             generation: info.generation,
             seq: 0,
@@ -247,7 +254,9 @@ fn next_messages(
             None => state.sim.want_full.store(true, Relaxed),
         }
     } else if frame.seq == at.seq + 1 {
-        out.push(Message::Binary(frame.message.clone()));
+        if !frame.empty {
+            out.push(Message::Binary(frame.message.clone()));
+        }
     } else {
         match state.sim.frames_after(at.seq, frame.seq) {
             Some(missed)
@@ -259,7 +268,9 @@ fn next_messages(
                 metrics
                     .frames_dropped_total
                     .fetch_add(missed.len() as u64 - 1, Relaxed);
-                out.push(Message::Binary(merge(&missed[from..])));
+                if missed[from..].iter().any(|f| !f.empty) {
+                    out.push(Message::Binary(merge(&missed[from..])));
+                }
             }
             _ => {
                 at.need_full = true;
@@ -269,7 +280,13 @@ fn next_messages(
     }
     if !at.need_full {
         at.seq = frame.seq;
-        metrics.frames_sent_total.fetch_add(1, Relaxed);
+        let frames_sent = out
+            .iter()
+            .filter(|m| matches!(m, Message::Binary(_)))
+            .count();
+        metrics
+            .frames_sent_total
+            .fetch_add(frames_sent as u64, Relaxed);
     }
     out
 }

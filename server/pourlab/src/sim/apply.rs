@@ -153,16 +153,13 @@ impl Sim {
         self.generation += 1;
         self.controls = vec![Control::Free; count];
         self.encoder.force_full();
-        let info = SceneInfo {
-            generation: self.generation,
-            hello: HelloBody::new(
-                &self.world,
-                self.scene.clone(),
-                origin,
-                (self.config.rate, self.config.stream_rate),
-            ),
-            scene: self.scene.clone(),
-        };
+        let hello = HelloBody::new(
+            &self.world,
+            self.scene.clone(),
+            origin,
+            (self.config.rate, self.config.stream_rate),
+        );
+        let info = SceneInfo::new(self.generation, self.scene.clone(), hello);
         self.scene_tx.send_replace(Arc::new(info));
         tracing::info!(
             generation = self.generation,

@@ -103,7 +103,7 @@ impl Sim {
         self.metrics
             .step_nanos_total
             .fetch_add(nanos, Ordering::Relaxed);
-        self.encoder.record(self.world.events());
+        self.encoder.record(&self.world);
     }
 
     /// Before a step: each path, glide and tracker sets its container's pose for it.

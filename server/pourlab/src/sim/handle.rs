@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 
+use axum::extract::ws::Utf8Bytes;
 use tokio::sync::{oneshot, watch};
 
 use super::input::{Reply, SimError, SimInput};
@@ -28,6 +29,19 @@ pub struct SceneInfo {
     pub generation: u64,
     pub scene: Arc<SceneJson>,
     pub hello: HelloBody,
+    /// The hello's text, encoded once: every client of the scene is sent these same bytes.
+    pub hello_text: Utf8Bytes,
+}
+
+impl SceneInfo {
+    pub fn new(generation: u64, scene: Arc<SceneJson>, hello: HelloBody) -> SceneInfo {
+        SceneInfo {
+            generation,
+            scene,
+            hello_text: Utf8Bytes::from(hello.to_json()),
+            hello,
+        }
+    }
 }
 
 /// The handlers' side: send inputs, read frames and scene info.

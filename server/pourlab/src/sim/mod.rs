@@ -47,7 +47,7 @@ use tokio::sync::watch;
 use crate::metrics::Metrics;
 use crate::record::{Input, MODEL_VERSION};
 use crate::scene_json::SceneJson;
-use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER, WorldOrigin};
+use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER, ServerRates, WorldOrigin};
 use control::Control;
 use gauges::StepGauges;
 use world_owner::Sim;
@@ -93,19 +93,21 @@ pub fn start(
             seq: 0,
             generation: FIRST_GENERATION,
             with_full: true,
+            heartbeat: true,
+            rates: ServerRates::default(),
         },
     );
     let (frames_tx, frames) = watch::channel(Arc::new(first));
-    let info = SceneInfo {
-        generation: FIRST_GENERATION,
-        hello: HelloBody::new(
+    let info = SceneInfo::new(
+        FIRST_GENERATION,
+        scene.clone(),
+        HelloBody::new(
             &world,
             scene.clone(),
             WorldOrigin::at_start(),
             (config.rate, config.stream_rate),
         ),
-        scene: scene.clone(),
-    };
+    );
     let (scene_tx, scene_rx) = watch::channel(Arc::new(info));
     let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
     let want_full = Arc::new(AtomicBool::new(false));

@@ -147,6 +147,7 @@ impl Sim {
                 .map(|c| c.holder().unwrap_or(NO_HOLDER)),
         );
         self.seq += 1;
+        self.gauges.add_tick();
         let with_full = self.want_full.swap(false, Ordering::Relaxed);
         let frame = Arc::new(self.encoder.publish(
             &self.world,
@@ -156,6 +157,8 @@ impl Sim {
                 seq: self.seq,
                 generation: self.generation,
                 with_full,
+                heartbeat: self.gauges.take_heartbeat(),
+                rates: self.gauges.rates(),
             },
         ));
         {

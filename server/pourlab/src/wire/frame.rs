@@ -1,227 +1,420 @@
-//! Binary frames: particle events gathered between stream ticks and each container's and
-//! region's record, encoded once per tick (layout in `docs/wire.md`).
+//! Binary frames of protocol 3 (layout in `docs/wire.md`): each tick, only what changed since
+//! the tick before (container and region records by field, the particle events), a heartbeat
+//! once a second (ledger and server rates), and on request a full state for clients that join
+//! or fell too far behind. Encoded once per tick on the sim thread; every client gets the same
+//! bytes. Owns the values last sent, to tell what changed; surfaces are not sent (the viewer
+//! cuts them from the hello's meshes at the pose and level).
+
+use std::sync::Arc;
 
 use bytes::{BufMut, Bytes, BytesMut};
-use glam::DVec3;
-use liquid::{ParticleEvent, World};
+use liquid::{Container, World};
 
+use super::codec::{put_section, put_varint};
+use super::events::{EventEncoder, encode_particles};
 use super::*;
 
-/// Accumulates particle events between frames and encodes frames from the world.
+/// One region's values as the wire sends them.
+#[derive(Clone, Copy, Debug)]
+pub struct RegionValues {
+    pub volume_ml: f32,
+    pub level: f32,
+    pub has_surface: bool,
+    pub level_group: u32,
+    pub surface_group: Option<u32>,
+}
+
+/// One container's values as the wire sends them.
+#[derive(Clone, Debug)]
+pub struct ContainerValues {
+    pub position: [f32; 3],
+    pub orientation: [f32; 4],
+    pub volume_ml: f32,
+    pub max_volume_ml: f32,
+    pub level: f32,
+    /// It draws a surface at `level` (convex only: a concave one's are its regions').
+    pub has_surface: bool,
+    pub holder: u16,
+    /// A concave container's regions (none for a convex one).
+    pub regions: Vec<RegionValues>,
+}
+
+fn ledger_values(world: &World) -> [f64; 6] {
+    let l = world.ledger();
+    [
+        l.initial_ml,
+        l.emitted_ml,
+        l.in_containers_ml,
+        l.in_flight_ml,
+        l.spilled_ml,
+        l.drift_ml,
+    ]
+}
+
+fn level(y: Option<f64>) -> f32 {
+    y.map_or(f32::NAN, |y| y as f32)
+}
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits()
+}
+
+impl RegionValues {
+    fn changes(&self, before: &RegionValues) -> u64 {
+        let mut mask = 0;
+        if !same(self.volume_ml, before.volume_ml) {
+            mask |= REGION_VOLUME;
+        }
+        if !same(self.level, before.level) || self.has_surface != before.has_surface {
+            mask |= REGION_LEVEL;
+        }
+        if (self.level_group, self.surface_group) != (before.level_group, before.surface_group) {
+            mask |= REGION_GROUPS;
+        }
+        mask
+    }
+}
+
+impl ContainerValues {
+    pub fn of(c: &Container, holder: u16) -> ContainerValues {
+        let pose = c.pose();
+        let concave = c.is_concave();
+        let has_surface = !concave
+            && c.surface_y().is_some()
+            && c.region_states().first().is_some_and(|s| s.has_surface);
+        let regions = if concave {
+            c.region_states()
+                .iter()
+                .map(|s| RegionValues {
+                    volume_ml: s.volume_ml as f32,
+                    level: level(s.surface_y),
+                    has_surface: s.has_surface && s.surface_y.is_some(),
+                    level_group: s.level_group,
+                    surface_group: s.surface_group,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        ContainerValues {
+            position: pose.position.to_array().map(|v| v as f32),
+            orientation: pose.orientation.to_array().map(|v| v as f32),
+            volume_ml: c.volume_ml() as f32,
+            max_volume_ml: c.max_volume_ml() as f32,
+            level: level(c.surface_y()),
+            has_surface,
+            holder,
+            regions,
+        }
+    }
+
+    /// The fields that differ from `before` (`CONTAINER_*` bits).
+    fn changes(&self, before: &ContainerValues) -> u64 {
+        let mut mask = 0;
+        let pose_moved = self
+            .position
+            .iter()
+            .chain(&self.orientation)
+            .zip(before.position.iter().chain(&before.orientation))
+            .any(|(a, b)| !same(*a, *b));
+        if pose_moved {
+            mask |= CONTAINER_POSE;
+        }
+        if !same(self.volume_ml, before.volume_ml) {
+            mask |= CONTAINER_VOLUME;
+        }
+        if !same(self.max_volume_ml, before.max_volume_ml) {
+            mask |= CONTAINER_MAX_VOLUME;
+        }
+        if !same(self.level, before.level) || self.has_surface != before.has_surface {
+            mask |= CONTAINER_LEVEL;
+        }
+        if self.holder != before.holder {
+            mask |= CONTAINER_HOLDER;
+        }
+        let regions_changed = self.regions.len() != before.regions.len()
+            || self
+                .regions
+                .iter()
+                .zip(&before.regions)
+                .any(|(a, b)| a.changes(b) != 0);
+        if regions_changed {
+            mask |= CONTAINER_REGIONS;
+        }
+        mask
+    }
+}
+
+/// Writes container `index`'s record: the fields in `mask`; with `CONTAINER_REGIONS`, the
+/// regions whose `region_mask` is not 0.
+fn put_record(
+    out: &mut BytesMut,
+    index: usize,
+    values: &ContainerValues,
+    mask: u64,
+    region_mask: &dyn Fn(usize) -> u64,
+) {
+    let mut body = BytesMut::with_capacity(64);
+    if mask & CONTAINER_POSE != 0 {
+        values
+            .position
+            .iter()
+            .chain(&values.orientation)
+            .for_each(|v| body.put_f32_le(*v));
+    }
+    if mask & CONTAINER_VOLUME != 0 {
+        body.put_f32_le(values.volume_ml);
+    }
+    if mask & CONTAINER_MAX_VOLUME != 0 {
+        body.put_f32_le(values.max_volume_ml);
+    }
+    if mask & CONTAINER_LEVEL != 0 {
+        body.put_f32_le(values.level);
+        body.put_u8(u8::from(values.has_surface) * LEVEL_HAS_SURFACE);
+    }
+    if mask & CONTAINER_HOLDER != 0 {
+        body.put_u16_le(values.holder);
+    }
+    if mask & CONTAINER_REGIONS != 0 {
+        let changed: Vec<usize> = (0..values.regions.len())
+            .filter(|&r| region_mask(r) != 0)
+            .collect();
+        put_varint(&mut body, changed.len() as u64);
+        for r in changed {
+            put_region(&mut body, r, &values.regions[r], region_mask(r));
+        }
+    }
+    put_varint(out, index as u64);
+    put_varint(out, mask);
+    put_section(out, &body);
+}
+
+fn put_region(out: &mut BytesMut, index: usize, r: &RegionValues, mask: u64) {
+    let mut body = BytesMut::with_capacity(16);
+    if mask & REGION_VOLUME != 0 {
+        body.put_f32_le(r.volume_ml);
+    }
+    if mask & REGION_LEVEL != 0 {
+        body.put_f32_le(r.level);
+        body.put_u8(u8::from(r.has_surface) * LEVEL_HAS_SURFACE);
+    }
+    if mask & REGION_GROUPS != 0 {
+        put_varint(&mut body, u64::from(r.level_group));
+        put_varint(&mut body, r.surface_group.map_or(0, |g| u64::from(g) + 1));
+    }
+    put_varint(out, index as u64);
+    put_varint(out, mask);
+    put_section(out, &body);
+}
+
+/// Writes every container's record with every field: a full state's, or a catch-up's for
+/// the containers in `masks` (the fields any missed frame changed, at their latest values).
+pub(super) fn put_containers(out: &mut BytesMut, state: &FrameState, masks: Option<&[u64]>) {
+    let mut body = BytesMut::with_capacity(state.containers.len() * 48);
+    let all = CONTAINER_POSE
+        | CONTAINER_VOLUME
+        | CONTAINER_MAX_VOLUME
+        | CONTAINER_LEVEL
+        | CONTAINER_HOLDER;
+    let chosen: Vec<(usize, u64)> = state
+        .containers
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let regions = if c.regions.is_empty() {
+                0
+            } else {
+                CONTAINER_REGIONS
+            };
+            let mask = masks.map_or(all | regions, |m| m.get(i).copied().unwrap_or(0));
+            (i, mask)
+        })
+        .filter(|&(_, mask)| mask != 0)
+        .collect();
+    put_varint(&mut body, chosen.len() as u64);
+    let every_field = |_: usize| REGION_VOLUME | REGION_LEVEL | REGION_GROUPS;
+    for (i, mask) in chosen {
+        put_record(&mut body, i, &state.containers[i], mask, &every_field);
+    }
+    put_section(out, &body);
+}
+
+/// Assembles one message: the header, then the sections present, in bit order.
+pub(super) fn message(
+    state: &FrameState,
+    flags: u16,
+    containers: Option<&dyn Fn(&mut BytesMut)>,
+    events: Option<(u32, &[&[u8]])>,
+    heartbeat: bool,
+) -> Bytes {
+    let event_len: usize = events.map_or(0, |(_, e)| e.iter().map(|b| b.len()).sum());
+    let mut out = BytesMut::with_capacity(HEADER_LEN + 96 + event_len);
+    let mut sections = 0;
+    if containers.is_some() {
+        sections |= SECTION_CONTAINERS;
+    }
+    if events.is_some() {
+        sections |= SECTION_EVENTS;
+    }
+    if heartbeat {
+        sections |= SECTION_LEDGER | SECTION_RATES;
+    }
+    out.put_u8(PROTOCOL);
+    out.put_u8(KIND_FRAME);
+    out.put_u16_le(flags | if state.paused { FLAG_PAUSED } else { 0 });
+    out.put_u32_le(sections);
+    out.put_f64_le(state.time);
+    out.put_u64_le(state.step);
+    if let Some(write) = containers {
+        write(&mut out);
+    }
+    if let Some((groups, chunks)) = events {
+        let mut count = BytesMut::with_capacity(5);
+        put_varint(&mut count, u64::from(groups));
+        put_varint(&mut out, (count.len() + event_len) as u64);
+        out.put_slice(&count);
+        chunks.iter().for_each(|c| out.put_slice(c));
+    }
+    if heartbeat {
+        put_varint(&mut out, 48);
+        state.ledger.iter().for_each(|v| out.put_f64_le(*v));
+        put_varint(&mut out, 16);
+        out.put_f64_le(state.rates.steps_per_second.unwrap_or(f64::NAN));
+        out.put_f64_le(state.rates.frames_per_second.unwrap_or(f64::NAN));
+    }
+    out.freeze()
+}
+
+/// Tells what changed between ticks and encodes frames from the world.
 #[derive(Debug, Default)]
 pub struct FrameEncoder {
-    emissions: Vec<u8>,
-    emission_count: u32,
-    ends: Vec<u8>,
-    end_count: u32,
-    /// Too many events piled up: the next frame is a full one.
-    overflowed: bool,
-    polygon: Vec<DVec3>,
-}
-
-fn put_vec3(out: &mut BytesMut, v: DVec3) {
-    out.put_f32_le(v.x as f32);
-    out.put_f32_le(v.y as f32);
-    out.put_f32_le(v.z as f32);
-}
-
-fn emission(out: &mut impl BufMut, id: u64, p0: DVec3, v0: DVec3, t0: f64) {
-    // Ids are u64 in the model; the wire carries them mod 2^32 (docs/wire.md).
-    out.put_u32_le(id as u32);
-    for v in [p0, v0] {
-        out.put_f32_le(v.x as f32);
-        out.put_f32_le(v.y as f32);
-        out.put_f32_le(v.z as f32);
-    }
-    out.put_f64_le(t0);
+    events: EventEncoder,
+    /// The values the last frame left every client with (None: the next frame is full).
+    sent: Option<Arc<FrameState>>,
 }
 
 impl FrameEncoder {
     /// Records the last step's events (`World::events`).
-    pub fn record(&mut self, events: &[ParticleEvent]) {
-        if self.overflowed {
-            return;
+    pub fn record(&mut self, world: &World) {
+        if !self.events.record(world) {
+            // Too many piled up: everyone gets a full frame instead.
+            self.sent = None;
         }
-        for e in events {
-            match *e {
-                ParticleEvent::Emitted { id, p0, v0, t0 } => {
-                    emission(&mut self.emissions, id, p0, v0, t0);
-                    self.emission_count += 1;
-                }
-                ParticleEvent::Captured { id, container } => {
-                    self.end(id, END_CAPTURED, container);
-                }
-                ParticleEvent::Landed { id } => self.end(id, END_LANDED, u32::from(NO_HOLDER)),
-            }
-        }
-        if self.emissions.len() + self.ends.len() > MAX_PENDING_EVENT_BYTES {
-            self.clear_events();
-            self.overflowed = true;
-        }
-    }
-
-    fn end(&mut self, id: u64, reason: u8, container: u32) {
-        self.ends.put_u32_le(id as u32);
-        self.ends.put_u8(reason);
-        self.ends.put_u8(0);
-        self.ends
-            .put_u16_le(container.min(u32::from(u16::MAX)) as u16);
-        self.end_count += 1;
-    }
-
-    /// Forgets pending events: the world was replaced, so the next frame is full anyway.
-    pub fn clear_events(&mut self) {
-        self.emissions.clear();
-        self.ends.clear();
-        self.emission_count = 0;
-        self.end_count = 0;
     }
 
     /// Marks the next frame as full for everyone (a new scene).
     pub fn force_full(&mut self) {
-        self.clear_events();
-        self.overflowed = true;
+        self.events.clear_world();
+        self.sent = None;
     }
 
-    fn head(&mut self, world: &World, holders: &[u16], flags: u32) -> BytesMut {
-        let containers = world.containers();
-        let mut out = BytesMut::with_capacity(HEADER_LEN + containers.len() * 64);
-        out.put_u8(PROTOCOL);
-        out.put_u8(KIND_FRAME);
-        out.put_u16_le(containers.len() as u16);
-        out.put_u32_le(flags);
-        out.put_f64_le(world.time());
-        out.put_u64_le(world.step_count());
-        let l = world.ledger();
-        for v in [
-            l.initial_ml,
-            l.emitted_ml,
-            l.in_containers_ml,
-            l.in_flight_ml,
-            l.spilled_ml,
-            l.drift_ml,
-        ] {
-            out.put_f64_le(v);
-        }
-        for (i, c) in containers.iter().enumerate() {
-            let pose = c.pose();
-            put_vec3(&mut out, pose.position);
-            for q in pose.orientation.to_array() {
-                out.put_f32_le(q as f32);
-            }
-            out.put_f32_le(c.volume_ml() as f32);
-            out.put_f32_le(c.max_volume_ml() as f32);
-            out.put_f32_le(c.surface_y().map_or(f32::NAN, |y| y as f32));
-            // A concave container's surfaces are in its region records only.
-            if c.is_concave() {
-                self.polygon.clear();
-            } else {
-                c.surface_polygon(&mut self.polygon);
-            }
-            self.put_polygon_count(&mut out);
-            out.put_u16_le(holders.get(i).copied().unwrap_or(NO_HOLDER));
-            self.put_polygon(&mut out);
-            self.regions(&mut out, c);
-        }
-        out
+    /// A full state: every container, every particle in flight, the heartbeat.
+    fn full_message(world: &World, state: &FrameState) -> Bytes {
+        let mut particles = BytesMut::new();
+        let groups = encode_particles(world, &mut particles);
+        let containers = |out: &mut BytesMut| put_containers(out, state, None);
+        message(
+            state,
+            FLAG_RESYNC,
+            Some(&containers),
+            Some((groups, &[&particles])),
+            true,
+        )
     }
 
-    fn put_polygon_count(&self, out: &mut BytesMut) {
-        out.put_u16_le(self.polygon.len().min(usize::from(u16::MAX)) as u16);
-    }
-
-    fn put_polygon(&self, out: &mut BytesMut) {
-        let count = self.polygon.len().min(usize::from(u16::MAX));
-        for p in &self.polygon[..count] {
-            put_vec3(out, *p);
-        }
-    }
-
-    /// The region records: none for a convex container (its record says it all).
-    fn regions(&mut self, out: &mut BytesMut, c: &liquid::Container) {
-        let states = if c.is_concave() {
-            c.region_states()
-        } else {
-            &[]
-        };
-        out.put_u16_le(states.len().min(usize::from(u16::MAX)) as u16);
-        out.put_u16_le(0);
-        for (r, s) in states.iter().enumerate().take(usize::from(u16::MAX)) {
-            out.put_f32_le(s.volume_ml as f32);
-            out.put_f32_le(s.surface_y.map_or(f32::NAN, |y| y as f32));
-            out.put_u16_le(s.level_group.min(u32::from(NO_GROUP) - 1) as u16);
-            out.put_u16_le(
-                s.surface_group
-                    .map_or(NO_GROUP, |g| g.min(u32::from(NO_GROUP) - 1) as u16),
-            );
-            out.put_u8(if s.has_surface { REGION_HAS_SURFACE } else { 0 });
-            out.put_u8(0);
-            c.region_surface_polygon(r, &mut self.polygon);
-            self.put_polygon_count(out);
-            self.put_polygon(out);
-        }
-    }
-
-    fn full_message(&mut self, world: &World, holders: &[u16], flags: u32) -> (Bytes, usize, u32) {
-        let mut out = self.head(world, holders, flags | FLAG_RESYNC);
-        let head_len = out.len();
-        let p = world.particles();
-        out.reserve(8 + p.len() * EMISSION_LEN);
-        out.put_u32_le(p.len() as u32);
-        for i in 0..p.len() {
-            emission(&mut out, p.id[i], p.p0[i], p.v0[i], p.t0[i]);
-        }
-        out.put_u32_le(0);
-        (out.freeze(), head_len, p.len() as u32)
-    }
-
-    /// Encodes the frame and starts a new accumulation.
+    /// Encodes this tick's frame and starts a new accumulation.
     pub fn publish(&mut self, world: &World, context: FrameContext<'_>) -> Frame {
-        let FrameContext {
-            holders,
-            paused,
-            seq,
-            generation,
-            with_full,
-        } = context;
-        let flags = if paused { FLAG_PAUSED } else { 0 };
-        let (message, head_len, emission_count, end_count, resync) = if self.overflowed {
-            self.overflowed = false;
-            let (message, head_len, n) = self.full_message(world, holders, flags);
-            (message, head_len, n, 0, true)
-        } else {
-            let mut out = self.head(world, holders, flags);
-            let head_len = out.len();
-            out.reserve(8 + self.emissions.len() + self.ends.len());
-            out.put_u32_le(self.emission_count);
-            out.put_slice(&self.emissions);
-            out.put_u32_le(self.end_count);
-            out.put_slice(&self.ends);
-            (
-                out.freeze(),
-                head_len,
-                self.emission_count,
-                self.end_count,
-                false,
-            )
-        };
-        self.clear_events();
-        let full = match (with_full, resync) {
-            (_, true) => Some(message.clone()),
-            (true, false) => Some(self.full_message(world, holders, flags).0),
-            (false, false) => None,
-        };
-        Frame {
-            seq,
-            generation,
-            step: world.step_count(),
+        let state = Arc::new(FrameState {
+            paused: context.paused,
             time: world.time(),
+            step: world.step_count(),
+            containers: world
+                .containers()
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    ContainerValues::of(c, context.holders.get(i).copied().unwrap_or(NO_HOLDER))
+                })
+                .collect(),
+            ledger: ledger_values(world),
+            rates: context.rates,
+        });
+        let overflowed = self.events.take_overflow();
+        let before = if overflowed { None } else { self.sent.take() };
+        let frame = match before {
+            None => {
+                self.events.clear();
+                let full = Self::full_message(world, &state);
+                Frame {
+                    seq: context.seq,
+                    generation: context.generation,
+                    message: full.clone(),
+                    resync: true,
+                    empty: false,
+                    changed: vec![u64::MAX; state.containers.len()],
+                    events: Bytes::new(),
+                    event_groups: 0,
+                    full: Some(full),
+                    state: state.clone(),
+                }
+            }
+            Some(before) => self.delta(world, &before, &state, context),
+        };
+        self.sent = Some(state);
+        frame
+    }
+
+    fn delta(
+        &mut self,
+        world: &World,
+        before: &FrameState,
+        state: &Arc<FrameState>,
+        context: FrameContext<'_>,
+    ) -> Frame {
+        let changed: Vec<u64> = state
+            .containers
+            .iter()
+            .zip(&before.containers)
+            .map(|(now, was)| now.changes(was))
+            .collect();
+        let mut events = BytesMut::new();
+        let event_groups = self.events.encode(&mut events);
+        let events = events.freeze();
+        let any_change = changed.iter().any(|m| *m != 0);
+        let flags_changed = state.paused != before.paused;
+        let empty = !any_change && event_groups == 0 && !flags_changed && !context.heartbeat;
+        let containers = |out: &mut BytesMut| {
+            let mut body = BytesMut::new();
+            let records: Vec<usize> = (0..changed.len()).filter(|&i| changed[i] != 0).collect();
+            put_varint(&mut body, records.len() as u64);
+            for i in records {
+                let (now, was) = (&state.containers[i], &before.containers[i]);
+                let region_mask = |r: usize| match was.regions.get(r) {
+                    Some(b) => now.regions[r].changes(b),
+                    None => REGION_VOLUME | REGION_LEVEL | REGION_GROUPS,
+                };
+                put_record(&mut body, i, now, changed[i], &region_mask);
+            }
+            put_section(out, &body);
+        };
+        let message = message(
+            state,
+            0,
+            any_change.then_some(&containers as &dyn Fn(&mut BytesMut)),
+            (event_groups > 0).then_some((event_groups, &[&events[..]][..])),
+            context.heartbeat,
+        );
+        Frame {
+            seq: context.seq,
+            generation: context.generation,
             message,
-            resync,
-            head_len,
-            emission_count,
-            end_count,
-            full,
+            resync: false,
+            empty,
+            changed,
+            events,
+            event_groups,
+            full: context.with_full.then(|| Self::full_message(world, state)),
+            state: state.clone(),
         }
     }
 }
@@ -236,96 +429,7 @@ pub struct FrameContext<'a> {
     pub generation: u64,
     /// Also encode a full version, for clients that asked for one.
     pub with_full: bool,
-}
-
-#[cfg(test)]
-mod tests {
-    use super::super::testing::*;
-    use super::*;
-    use crate::scenes;
-
-    #[test]
-    fn a_frame_has_the_documented_layout() {
-        let w = world();
-        let mut enc = FrameEncoder::default();
-        enc.record(w.events());
-        let f = enc.publish(
-            &w,
-            FrameContext {
-                holders: &[NO_HOLDER, 3],
-                paused: true,
-                seq: 1,
-                generation: 1,
-                with_full: true,
-            },
-        );
-        let (flags, e, k) = decode_counts(&f.message);
-        assert_eq!(flags, FLAG_PAUSED);
-        assert_eq!((e, k), (f.emission_count, f.end_count));
-        let (full_flags, full_e, full_k) = decode_counts(f.full.as_ref().unwrap());
-        assert_eq!(full_flags, FLAG_PAUSED | FLAG_RESYNC);
-        assert_eq!((full_e as usize, full_k), (w.particles().len(), 0));
-        assert!(full_e > 0, "the tap has been running for 0.2 s");
-        assert_eq!(
-            u64::from_le_bytes(f.message[16..24].try_into().unwrap()),
-            200
-        );
-    }
-
-    #[test]
-    fn overflowing_events_turn_the_next_frame_full() {
-        let w = world();
-        let mut enc = FrameEncoder::default();
-        let burst = vec![
-            ParticleEvent::Emitted {
-                id: 1,
-                p0: DVec3::ZERO,
-                v0: DVec3::ZERO,
-                t0: 0.0
-            };
-            MAX_PENDING_EVENT_BYTES / EMISSION_LEN + 1
-        ];
-        enc.record(&burst);
-        let f = enc.publish(&w, running(1));
-        assert!(f.resync);
-        assert_eq!(f.emission_count as usize, w.particles().len());
-    }
-
-    #[test]
-    fn concave_containers_send_region_records() {
-        let (_, scene) = scenes::load("concave").unwrap();
-        let mut w = World::new(&scene).unwrap();
-        for _ in 0..300 {
-            w.step();
-        }
-        let mut enc = FrameEncoder::default();
-        let f = enc.publish(&w, running(1));
-        decode_counts(&f.message);
-        // Walk to the bottle's (container 1) region records: the flask's come first.
-        let b = &f.message;
-        let mut at = HEADER_LEN;
-        let mut volumes = Vec::new();
-        for c in w.containers() {
-            let s = u16::from_le_bytes([b[at + 40], b[at + 41]]) as usize;
-            assert_eq!(s, 0, "a concave container's surfaces are per region");
-            at += 44;
-            let regions = u16::from_le_bytes([b[at], b[at + 1]]) as usize;
-            assert_eq!(regions, c.regions().len());
-            at += 4;
-            let mut sum = 0.0;
-            for r in 0..regions {
-                sum += f64::from(f32::from_le_bytes(b[at..at + 4].try_into().unwrap()));
-                let has_surface = b[at + 12] & REGION_HAS_SURFACE != 0;
-                assert_eq!(has_surface, c.region_states()[r].has_surface);
-                let s = u16::from_le_bytes([b[at + 14], b[at + 15]]) as usize;
-                assert_eq!(s >= 3, has_surface, "a polygon exactly for a surface");
-                at += REGION_LEN + s * 12;
-            }
-            volumes.push(sum);
-        }
-        assert!(
-            volumes[1] > 249.0,
-            "the bottle holds its 250 mL: {volumes:?}"
-        );
-    }
+    /// Send the ledger and the rates (once a second).
+    pub heartbeat: bool,
+    pub rates: ServerRates,
 }

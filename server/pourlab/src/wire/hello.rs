@@ -157,12 +157,36 @@ struct Hello<'a> {
     #[serde(rename = "type")]
     kind: &'static str,
     protocol: u8,
+    #[serde(flatten)]
+    body: &'a HelloBody,
+}
+
+/// The one message that differs per client, sent once before its first hello.
+#[derive(Serialize)]
+struct Welcome {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    protocol: u8,
     role: &'static str,
     /// The controller slot whose index appears as a container's holder.
     #[serde(skip_serializing_if = "Option::is_none")]
     slot: Option<u16>,
-    #[serde(flatten)]
-    body: &'a HelloBody,
+}
+
+/// The welcome text for one client: `slot` is `Some` for a controller.
+pub fn welcome_json(slot: Option<u16>) -> String {
+    let role = if slot.is_some() {
+        "controller"
+    } else {
+        "observer"
+    };
+    let welcome = Welcome {
+        kind: "welcome",
+        protocol: PROTOCOL,
+        role,
+        slot,
+    };
+    serde_json::to_string(&welcome).expect("the welcome serialises")
 }
 
 pub fn level_method_name(m: LevelMethod) -> &'static str {
@@ -254,18 +278,11 @@ impl HelloBody {
         }
     }
 
-    /// The hello text for one client: `slot` is `Some` for a controller.
-    pub fn to_json(&self, slot: Option<u16>) -> String {
-        let role = if slot.is_some() {
-            "controller"
-        } else {
-            "observer"
-        };
+    /// The hello text, the same for every client of the scene.
+    pub fn to_json(&self) -> String {
         let hello = Hello {
             kind: "hello",
             protocol: PROTOCOL,
-            role,
-            slot,
             body: self,
         };
         serde_json::to_string(&hello).expect("the hello serialises")
@@ -274,22 +291,37 @@ impl HelloBody {
 
 #[cfg(test)]
 mod tests {
-    use super::super::testing::*;
     use super::*;
     use crate::scenes;
 
+    fn world() -> World {
+        let (_, scene) = scenes::load("thesis").unwrap();
+        World::new(&scene).unwrap()
+    }
+
     #[test]
-    fn hello_names_role_and_mouth_faces() {
+    fn the_welcome_names_the_role_and_the_hello_the_mouth_faces() {
         let w = world();
         let (json, _) = scenes::load("thesis").unwrap();
         let body = HelloBody::new(&w, Arc::new(json), WorldOrigin::at_start(), (1000, 60));
-        let v: serde_json::Value = serde_json::from_str(&body.to_json(Some(2))).unwrap();
-        assert_eq!(v["type"], "hello");
-        assert_eq!(v["role"], "controller");
-        assert_eq!(v["slot"], 2);
+        let v: serde_json::Value = serde_json::from_str(&body.to_json()).unwrap();
+        assert_eq!(
+            (v["type"].as_str(), v["protocol"].as_u64()),
+            (Some("hello"), Some(3))
+        );
+        assert!(
+            v.get("role").is_none(),
+            "the hello is the same for everyone"
+        );
         let mouth = v["containers"][0]["mesh"]["mouth"].as_array().unwrap();
         assert!(!mouth.is_empty());
-        let observer: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
+        let controller: serde_json::Value = serde_json::from_str(&welcome_json(Some(2))).unwrap();
+        assert_eq!(controller["type"], "welcome");
+        assert_eq!(
+            (controller["role"].as_str(), controller["slot"].as_u64()),
+            (Some("controller"), Some(2))
+        );
+        let observer: serde_json::Value = serde_json::from_str(&welcome_json(None)).unwrap();
         assert_eq!(observer["role"], "observer");
         assert!(observer.get("slot").is_none());
     }
@@ -300,7 +332,7 @@ mod tests {
         let (json, _) = scenes::load("thesis").unwrap();
         let start = WorldOrigin::at_start();
         let body = HelloBody::new(&w, Arc::new(json.clone()), start.clone(), (1000, 60));
-        let v: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&body.to_json()).unwrap();
         assert_eq!(v["scene_name"], "thesis");
         assert_eq!(v["boot_id"].as_str().unwrap().len(), 16);
         assert_eq!(
@@ -326,7 +358,7 @@ mod tests {
         let (json, scene) = scenes::load("concave").unwrap();
         let w = World::new(&scene).unwrap();
         let body = HelloBody::new(&w, Arc::new(json), WorldOrigin::at_start(), (1000, 60));
-        let v: serde_json::Value = serde_json::from_str(&body.to_json(None)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&body.to_json()).unwrap();
         let regions = v["containers"][1]["regions"].as_array().unwrap();
         assert_eq!(regions.len(), 3);
         assert!(regions[0]["parent"].is_null());

@@ -1,42 +1,71 @@
-//! The WebSocket wire format of `docs/wire.md`: the JSON hello ([`hello`]) and the binary
-//! frames ([`frame`]). Owns encoding only (the serialisable counterparts of model types live
-//! here): frames are encoded once by the sim thread and the same `Bytes` go to every socket;
-//! `merge` joins the frames a lagging client missed without re-encoding them.
+//! The WebSocket wire format of `docs/wire.md`, protocol 3: the JSON hello ([`hello`], encoded
+//! once per scene and shared by every client) and the binary frames ([`frame`]: what changed
+//! each tick, a heartbeat once a second, full states on request), with the particle events
+//! ([`events`]) and the compact integers ([`codec`]) they use. Owns encoding only (the
+//! serialisable counterparts of model types live here): frames are encoded once by the sim
+//! thread and the same `Bytes` go to every socket; `merge` joins the frames a lagging client
+//! missed into one catch-up.
 
+pub mod codec;
+pub mod events;
 pub mod frame;
 pub mod hello;
 
-pub use frame::{FrameContext, FrameEncoder};
+pub use frame::{ContainerValues, FrameContext, FrameEncoder, RegionValues};
 pub use hello::{
     HelloBody, HelloContainer, HelloMesh, HelloRegion, HelloSource, ResetBy, ResetReason,
-    WorldOrigin, WorldReset, level_method_name, scene_name,
+    WorldOrigin, WorldReset, level_method_name, scene_name, welcome_json,
 };
 
-use bytes::{BufMut, Bytes, BytesMut};
+use bytes::{Bytes, BytesMut};
 use std::sync::Arc;
 
-/// 2: container records end with per-region records (concave containers, section 4).
-pub const PROTOCOL: u8 = 2;
+/// 3: frames carry only what changed, surfaces are the viewer's, events are delta-coded.
+pub const PROTOCOL: u8 = 3;
 pub const KIND_FRAME: u8 = 1;
-pub const FLAG_PAUSED: u32 = 1;
-/// The frame lists every particle in flight: drop all particles first.
-pub const FLAG_RESYNC: u32 = 2;
-/// Bytes before the first container record.
-pub const HEADER_LEN: usize = 72;
-pub const EMISSION_LEN: usize = 36;
-pub const END_LEN: usize = 8;
+pub const FLAG_PAUSED: u16 = 1;
+/// The frame is a full state: every container, every particle in flight (drop all first).
+pub const FLAG_RESYNC: u16 = 2;
+/// The header's section bits; the sections follow in this order, each `varint length, body`.
+pub const SECTION_CONTAINERS: u32 = 1;
+pub const SECTION_EVENTS: u32 = 2;
+pub const SECTION_LEDGER: u32 = 4;
+pub const SECTION_RATES: u32 = 8;
+/// Bytes before the first section.
+pub const HEADER_LEN: usize = 24;
+/// A container record's field bits, in the order its fields follow.
+pub const CONTAINER_POSE: u64 = 1;
+pub const CONTAINER_VOLUME: u64 = 2;
+pub const CONTAINER_MAX_VOLUME: u64 = 4;
+pub const CONTAINER_LEVEL: u64 = 8;
+pub const CONTAINER_HOLDER: u64 = 16;
+pub const CONTAINER_REGIONS: u64 = 32;
+/// A region record's field bits.
+pub const REGION_VOLUME: u64 = 1;
+pub const REGION_LEVEL: u64 = 2;
+pub const REGION_GROUPS: u64 = 4;
+/// The flag byte after a level: the container (or region) draws a surface there.
+pub const LEVEL_HAS_SURFACE: u8 = 1;
 pub const NO_HOLDER: u16 = 0xFFFF;
-/// A region's surface group when it has no surface.
-pub const NO_GROUP: u16 = 0xFFFF;
-/// Bytes of a region record before its surface polygon.
-pub const REGION_LEN: usize = 16;
-pub const REGION_HAS_SURFACE: u8 = 1;
-pub const END_CAPTURED: u8 = 0;
-pub const END_LANDED: u8 = 1;
-/// Event bytes kept between two frames before the sim gives up on deltas and publishes a
-/// full frame instead (a long `/api/sim/step` with a running tap would otherwise grow it
-/// without bound).
-pub const MAX_PENDING_EVENT_BYTES: usize = 4 << 20;
+
+/// The server's own rates over its last second; `None` while it is still measuring.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ServerRates {
+    pub steps_per_second: Option<f64>,
+    pub frames_per_second: Option<f64>,
+}
+
+/// What a frame leaves a client with: the values every later delta is relative to.
+#[derive(Debug)]
+pub struct FrameState {
+    pub paused: bool,
+    pub time: f64,
+    pub step: u64,
+    pub containers: Vec<ContainerValues>,
+    /// initial, emitted, in containers, in flight, spilled, drift (mL)
+    pub ledger: [f64; 6],
+    pub rates: ServerRates,
+}
 
 /// One published frame, encoded once.
 #[derive(Debug)]
@@ -44,131 +73,193 @@ pub struct Frame {
     pub seq: u64,
     /// Which scene (hello) the frame belongs to.
     pub generation: u64,
-    pub step: u64,
-    pub time: f64,
-    /// The whole frame as published: a delta, or a full frame when `resync`.
+    /// The whole frame as published: a delta, or a full state when `resync`.
     pub message: Bytes,
     pub resync: bool,
-    /// Length of header and container records within `message`.
-    pub head_len: usize,
-    pub emission_count: u32,
-    pub end_count: u32,
-    /// A full version of this frame for clients that asked for one (new or lagging).
+    /// Nothing changed and no heartbeat is due: clients that are up to date get nothing.
+    pub empty: bool,
+    /// Per container, the fields this frame sent (`CONTAINER_*` bits).
+    pub changed: Vec<u64>,
+    /// The frame's event groups (the events section without its group count).
+    pub events: Bytes,
+    pub event_groups: u32,
+    /// A full state at this frame for clients that asked for one (new or lagging).
     pub full: Option<Bytes>,
+    pub state: Arc<FrameState>,
 }
 
 impl Frame {
-    fn emissions(&self) -> &[u8] {
-        let start = self.head_len + 4;
-        &self.message[start..start + self.emission_count as usize * EMISSION_LEN]
+    pub fn step(&self) -> u64 {
+        self.state.step
     }
-    fn ends(&self) -> &[u8] {
-        let start = self.head_len + 4 + self.emission_count as usize * EMISSION_LEN + 4;
-        &self.message[start..start + self.end_count as usize * END_LEN]
+    pub fn time(&self) -> f64 {
+        self.state.time
     }
 }
 
-/// Joins consecutive frames into one: the last frame's header and containers, everyone's
-/// emissions then everyone's ends. `frames[0]` follows what the client has, or is a resync.
+/// Joins consecutive frames into one catch-up: the last frame's header, every field any of
+/// them changed at its latest value, everyone's events in order, and the heartbeat.
+/// `frames[0]` follows what the client has, or is a full state (then so is the catch-up).
 pub fn merge(frames: &[Arc<Frame>]) -> Bytes {
     let last = frames.last().expect("merge of no frames");
-    let emissions: u32 = frames.iter().map(|f| f.emission_count).sum();
-    let ends: u32 = frames.iter().map(|f| f.end_count).sum();
-    let mut out = BytesMut::with_capacity(
-        last.head_len + 8 + emissions as usize * EMISSION_LEN + ends as usize * END_LEN,
-    );
-    out.put_slice(&last.message[..last.head_len]);
-    if frames[0].resync {
-        let flags = u32::from_le_bytes(out[4..8].try_into().expect("4 bytes")) | FLAG_RESYNC;
-        out[4..8].copy_from_slice(&flags.to_le_bytes());
+    let resync = frames[0].resync;
+    let state = &last.state;
+    let mut masks = vec![0u64; state.containers.len()];
+    for f in frames {
+        for (m, c) in masks.iter_mut().zip(&f.changed) {
+            *m |= c;
+        }
     }
-    out.put_u32_le(emissions);
-    frames.iter().for_each(|f| out.put_slice(f.emissions()));
-    out.put_u32_le(ends);
-    frames.iter().for_each(|f| out.put_slice(f.ends()));
-    out.freeze()
+    let every_field: u64 = CONTAINER_POSE
+        | CONTAINER_VOLUME
+        | CONTAINER_MAX_VOLUME
+        | CONTAINER_LEVEL
+        | CONTAINER_HOLDER
+        | CONTAINER_REGIONS;
+    for (m, c) in masks.iter_mut().zip(&state.containers) {
+        *m &= every_field;
+        if c.regions.is_empty() {
+            *m &= !CONTAINER_REGIONS;
+        }
+    }
+    // A full state's particles are in its own message: the events start with them.
+    let (mut groups, mut chunks) = (0, Vec::with_capacity(frames.len()));
+    let rest = if resync {
+        let (g, body) = full_events(&frames[0]);
+        groups += g;
+        chunks.push(body);
+        &frames[1..]
+    } else {
+        frames
+    };
+    for f in rest {
+        chunks.push(&f.events[..]);
+        groups += f.event_groups;
+    }
+    let containers = |out: &mut BytesMut| frame::put_containers(out, state, Some(&masks));
+    frame::message(
+        state,
+        if resync { FLAG_RESYNC } else { 0 },
+        Some(&containers),
+        Some((groups, &chunks)),
+        true,
+    )
 }
 
-/// What the tests of the wire format share: a world with particles in flight and a walk over
-/// a frame per docs/wire.md.
+/// A full state's event groups: their count and bytes (its particles in flight).
+fn full_events(full: &Frame) -> (u32, &[u8]) {
+    sections(&full.message)
+        .find(|(bit, _)| *bit == SECTION_EVENTS)
+        .map_or((0, &[][..]), |(_, body)| {
+            let mut at = 0;
+            let groups = codec::read_varint(body, &mut at) as u32;
+            (groups, &body[at..])
+        })
+}
+
+/// A message's sections as (bit, body), in order.
+pub fn sections(message: &[u8]) -> impl Iterator<Item = (u32, &[u8])> {
+    let present = u32::from_le_bytes(message[4..8].try_into().expect("4 bytes"));
+    let mut at = HEADER_LEN;
+    (0..32)
+        .filter(move |bit| present & (1 << bit) != 0)
+        .map(move |bit| {
+            let len = codec::read_varint(message, &mut at) as usize;
+            let body = &message[at..at + len];
+            at += len;
+            (1 << bit, body)
+        })
+}
+
 #[cfg(test)]
-pub(crate) mod testing {
+mod tests {
     use super::*;
     use crate::scenes;
-    use liquid::World;
+    use glam::DVec3;
+    use liquid::{Pose, World};
+    use pourlab_e2e::wire::Viewer;
 
-    /// A running (unpaused) world's frame, nobody holding anything, no full version.
-    pub fn running(seq: u64) -> FrameContext<'static> {
+    fn context(seq: u64) -> FrameContext<'static> {
         FrameContext {
             holders: &[],
             paused: false,
             seq,
             generation: 1,
             with_full: false,
+            heartbeat: false,
+            rates: ServerRates::default(),
         }
     }
 
-    pub fn world() -> World {
-        let (_, scene) = scenes::load("thesis").unwrap();
-        let mut w = World::new(&scene).unwrap();
-        for _ in 0..200 {
-            w.step();
-        }
-        w
+    fn viewer_of(scene: &str, world: &World) -> Viewer {
+        let (json, _) = scenes::load(scene).unwrap();
+        let hello = HelloBody::new(world, Arc::new(json), WorldOrigin::at_start(), (1000, 60));
+        let mut viewer = Viewer::default();
+        viewer.hello(&serde_json::from_str(&hello.to_json()).unwrap());
+        viewer
     }
-
-    pub fn u32_at(b: &[u8], at: usize) -> u32 {
-        u32::from_le_bytes(b[at..at + 4].try_into().unwrap())
-    }
-
-    /// Walks a frame per docs/wire.md; returns (flags, emissions, ends).
-    pub fn decode_counts(b: &[u8]) -> (u32, u32, u32) {
-        assert_eq!((b[0], b[1]), (PROTOCOL, KIND_FRAME));
-        let containers = u16::from_le_bytes([b[2], b[3]]);
-        let mut at = HEADER_LEN;
-        for _ in 0..containers {
-            let s = u16::from_le_bytes([b[at + 40], b[at + 41]]) as usize;
-            at += 44 + s * 12;
-            let regions = u16::from_le_bytes([b[at], b[at + 1]]);
-            at += 4;
-            for _ in 0..regions {
-                let s = u16::from_le_bytes([b[at + 14], b[at + 15]]) as usize;
-                at += REGION_LEN + s * 12;
-            }
-        }
-        let e = u32_at(b, at);
-        at += 4 + e as usize * EMISSION_LEN;
-        let k = u32_at(b, at);
-        at += 4 + k as usize * END_LEN;
-        assert_eq!(at, b.len(), "frame length");
-        (u32_at(b, 4), e, k)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::testing::*;
-    use super::*;
 
     #[test]
-    fn merge_sums_events_and_keeps_the_latest_head() {
-        let mut w = world();
+    fn a_catch_up_leaves_a_viewer_where_every_frame_would() {
+        let (_, scene) = scenes::load("thesis").unwrap();
+        let mut w = World::new(&scene).unwrap();
         let mut enc = FrameEncoder::default();
         let mut frames = Vec::new();
-        for seq in 0..3 {
-            for _ in 0..10 {
+        for seq in 0..6 {
+            let pose = Pose::new(
+                DVec3::new(0.15 + 0.002 * seq as f64, 0.0, 0.0),
+                glam::DQuat::IDENTITY,
+            );
+            w.set_pose(1, pose).unwrap();
+            for _ in 0..40 {
                 w.step();
-                enc.record(w.events());
+                enc.record(&w);
             }
-            frames.push(Arc::new(enc.publish(&w, running(seq))));
+            frames.push(Arc::new(enc.publish(&w, context(seq))));
         }
-        let merged = merge(&frames);
-        let (_, e, k) = decode_counts(&merged);
-        assert_eq!(e, frames.iter().map(|f| f.emission_count).sum::<u32>());
-        assert_eq!(k, frames.iter().map(|f| f.end_count).sum::<u32>());
+        assert!(frames[0].resync && !frames[1].resync);
+        let (mut every, mut caught_up) = (viewer_of("thesis", &w), viewer_of("thesis", &w));
+        for f in &frames {
+            every.apply(&f.message).unwrap();
+        }
+        caught_up.apply(&frames[0].message).unwrap();
+        let last = caught_up.apply(&merge(&frames[1..])).unwrap();
+        // Compared as printed: an empty container's level is NaN, unequal to itself.
         assert_eq!(
-            merged[..frames[2].head_len],
-            frames[2].message[..frames[2].head_len]
+            format!("{:?}", caught_up.containers),
+            format!("{:?}", every.containers)
         );
+        assert_eq!(caught_up.particles.live, every.particles.live);
+        assert_eq!(every.particles.live.len(), w.particles().len());
+        assert_eq!(last.step, w.step_count());
+        // From a full state on, too.
+        let mut joined = viewer_of("thesis", &w);
+        joined.apply(&merge(&frames[..])).unwrap();
+        assert_eq!(joined.particles.live, every.particles.live);
+    }
+
+    #[test]
+    fn a_still_world_sends_nothing_between_heartbeats() {
+        let (_, scene) = scenes::load("pour").unwrap();
+        let mut w = World::new(&scene).unwrap();
+        let mut enc = FrameEncoder::default();
+        let first = enc.publish(&w, context(0));
+        assert!(first.resync && !first.empty);
+        for _ in 0..3 {
+            w.step();
+            enc.record(&w);
+        }
+        let still = enc.publish(&w, context(1));
+        assert!(still.empty, "nothing changed");
+        let heartbeat = enc.publish(
+            &w,
+            FrameContext {
+                heartbeat: true,
+                ..context(2)
+            },
+        );
+        assert!(!heartbeat.empty);
+        let present: Vec<u32> = sections(&heartbeat.message).map(|(bit, _)| bit).collect();
+        assert_eq!(present, [SECTION_LEDGER, SECTION_RATES]);
     }
 }

@@ -1,0 +1,239 @@
+//! Particle events between two frames, grouped and delta-coded (docs/wire.md "Particle
+//! events"): a tap's new particles in its own group, starting from the tap's position and
+//! velocity; every other emission (poured out, or off a wall) in one group; ends grouped by
+//! where they went. Owns the pending events and their encoding; the frame encoder decides when
+//! they are sent.
+
+use bytes::BufMut;
+use glam::DVec3;
+use liquid::{ParticleEvent, World};
+
+use super::codec::{
+    POSITION_QUANTUM_M, TIME_QUANTUM_S, VELOCITY_QUANTUM_M_PER_S, put_signed, put_varint, quantise,
+    quantise3,
+};
+
+pub const GROUP_FROM_SOURCE: u8 = 1;
+pub const GROUP_EMITTED: u8 = 2;
+pub const GROUP_CAPTURED: u8 = 3;
+pub const GROUP_LANDED: u8 = 4;
+/// Bits of an emission's head below its id delta: its p0 / v0 differ from the previous one's.
+pub const EMISSION_NEW_P0: u64 = 1;
+pub const EMISSION_NEW_V0: u64 = 2;
+/// Events kept between two frames before the encoder gives up on deltas and the next frame
+/// is a full one (a long `/api/sim/step` with a running tap would otherwise grow without
+/// bound).
+pub const MAX_PENDING_EVENTS: usize = 1 << 17;
+
+/// One emission, quantised: id mod 2^32, p0, v0 and t0 in the wire's quanta.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Emission {
+    id: u32,
+    p0: [i64; 3],
+    v0: [i64; 3],
+    t0: i64,
+}
+
+impl Emission {
+    fn new(id: u64, p0: DVec3, v0: DVec3, t0: f64) -> Emission {
+        Emission {
+            // Ids are u64 in the model; the wire carries them mod 2^32 (docs/wire.md).
+            id: id as u32,
+            p0: quantise3(p0.to_array(), POSITION_QUANTUM_M),
+            v0: quantise3(v0.to_array(), VELOCITY_QUANTUM_M_PER_S),
+            t0: quantise(t0, TIME_QUANTUM_S),
+        }
+    }
+}
+
+/// A tap as its group's emissions start from it.
+#[derive(Clone, Copy, Debug)]
+struct Origin {
+    position: DVec3,
+    p0: [i64; 3],
+    v0: [i64; 3],
+}
+
+#[derive(Debug, Default)]
+pub struct EventEncoder {
+    sources: Vec<Origin>,
+    by_source: Vec<Vec<Emission>>,
+    other: Vec<Emission>,
+    /// Ids captured, by container index.
+    captured: Vec<Vec<u32>>,
+    landed: Vec<u32>,
+    /// The newest id emitted so far: an emission of an older id is a restart (off a wall).
+    newest: Option<u64>,
+    pending: usize,
+    overflowed: bool,
+}
+
+impl EventEncoder {
+    /// Records the last step's events (`World::events`). False once too many are pending.
+    pub fn record(&mut self, world: &World) -> bool {
+        if self.overflowed {
+            return false;
+        }
+        self.learn_sources(world);
+        for e in world.events() {
+            match *e {
+                ParticleEvent::Emitted { id, p0, v0, t0 } => {
+                    let fresh = self.newest.is_none_or(|n| id > n);
+                    if fresh {
+                        self.newest = Some(id);
+                    }
+                    let emission = Emission::new(id, p0, v0, t0);
+                    // A new particle exactly at a tap came from it (a restart is never fresh).
+                    match self.sources.iter().position(|s| fresh && s.position == p0) {
+                        Some(s) => self.by_source[s].push(emission),
+                        None => self.other.push(emission),
+                    }
+                }
+                ParticleEvent::Captured { id, container } => {
+                    let c = container as usize;
+                    if self.captured.len() <= c {
+                        self.captured.resize_with(c + 1, Vec::new);
+                    }
+                    self.captured[c].push(id as u32);
+                }
+                ParticleEvent::Landed { id } => self.landed.push(id as u32),
+            }
+        }
+        self.pending += world.events().len();
+        if self.pending > MAX_PENDING_EVENTS {
+            self.clear();
+            self.overflowed = true;
+        }
+        !self.overflowed
+    }
+
+    /// Taps do not move: learnt once per world (`clear_world` forgets them).
+    fn learn_sources(&mut self, world: &World) {
+        if self.sources.len() == world.sources().len() {
+            return;
+        }
+        self.sources = world
+            .sources()
+            .iter()
+            .map(|s| Origin {
+                position: s.position(),
+                p0: quantise3(s.position().to_array(), POSITION_QUANTUM_M),
+                v0: quantise3(s.velocity().to_array(), VELOCITY_QUANTUM_M_PER_S),
+            })
+            .collect();
+        self.by_source = vec![Vec::new(); self.sources.len()];
+    }
+
+    /// True (once) when events piled up past the bound since the last frame.
+    pub fn take_overflow(&mut self) -> bool {
+        std::mem::take(&mut self.overflowed)
+    }
+
+    pub fn clear(&mut self) {
+        self.by_source.iter_mut().for_each(Vec::clear);
+        self.other.clear();
+        self.captured.iter_mut().for_each(Vec::clear);
+        self.landed.clear();
+        self.pending = 0;
+    }
+
+    /// A new world: its taps and ids are its own.
+    pub fn clear_world(&mut self) {
+        self.clear();
+        self.sources.clear();
+        self.newest = None;
+    }
+
+    /// Writes the pending events as groups (emissions first: an end always follows its
+    /// particle's emissions) and forgets them; returns how many groups.
+    pub fn encode(&mut self, out: &mut impl BufMut) -> u32 {
+        let mut groups = 0;
+        for (s, list) in self.by_source.iter().enumerate() {
+            let origin = self.sources[s];
+            groups += put_emissions(out, Some(s as u64), (origin.p0, origin.v0), list);
+        }
+        groups += put_emissions(out, None, ([0; 3], [0; 3]), &self.other);
+        for (c, ids) in self.captured.iter_mut().enumerate() {
+            groups += put_ends(out, GROUP_CAPTURED, Some(c as u64), ids);
+        }
+        groups += put_ends(out, GROUP_LANDED, None, &mut self.landed);
+        self.clear();
+        groups
+    }
+}
+
+/// Every particle in flight as one group of emissions; returns the group count (0 or 1).
+pub fn encode_particles(world: &World, out: &mut impl BufMut) -> u32 {
+    let p = world.particles();
+    let all: Vec<Emission> = (0..p.len())
+        .map(|i| Emission::new(p.id[i], p.p0[i], p.v0[i], p.t0[i]))
+        .collect();
+    put_emissions(out, None, ([0; 3], [0; 3]), &all)
+}
+
+/// One emission group; `origin` is the tap (`GROUP_FROM_SOURCE`) whose quantised position and
+/// velocity `start` the deltas, else `GROUP_EMITTED` from zero. Returns 1, or 0 when empty.
+fn put_emissions(
+    out: &mut impl BufMut,
+    origin: Option<u64>,
+    start: ([i64; 3], [i64; 3]),
+    list: &[Emission],
+) -> u32 {
+    let Some(first) = list.first() else {
+        return 0;
+    };
+    match origin {
+        Some(s) => {
+            out.put_u8(GROUP_FROM_SOURCE);
+            put_varint(out, s);
+        }
+        None => out.put_u8(GROUP_EMITTED),
+    }
+    put_varint(out, list.len() as u64);
+    put_varint(out, u64::from(first.id));
+    put_signed(out, first.t0);
+    let (mut id, mut t0) = (i64::from(first.id) - 1, first.t0);
+    let (mut p0, mut v0) = start;
+    for e in list {
+        let id_delta = i64::from(e.id) - id - 1;
+        let zigzag = ((id_delta << 1) ^ (id_delta >> 63)) as u64;
+        let mut head = zigzag << 2;
+        if e.p0 != p0 {
+            head |= EMISSION_NEW_P0;
+        }
+        if e.v0 != v0 {
+            head |= EMISSION_NEW_V0;
+        }
+        put_varint(out, head);
+        put_signed(out, e.t0 - t0);
+        if e.p0 != p0 {
+            (0..3).for_each(|k| put_signed(out, e.p0[k] - p0[k]));
+        }
+        if e.v0 != v0 {
+            (0..3).for_each(|k| put_signed(out, e.v0[k] - v0[k]));
+        }
+        (id, t0, p0, v0) = (i64::from(e.id), e.t0, e.p0, e.v0);
+    }
+    1
+}
+
+/// One end group, ids ascending (their order does not matter). Returns 1, or 0 when empty.
+fn put_ends(out: &mut impl BufMut, kind: u8, origin: Option<u64>, ids: &mut Vec<u32>) -> u32 {
+    if ids.is_empty() {
+        return 0;
+    }
+    ids.sort_unstable();
+    ids.dedup();
+    out.put_u8(kind);
+    if let Some(c) = origin {
+        put_varint(out, c);
+    }
+    put_varint(out, ids.len() as u64);
+    put_varint(out, u64::from(ids[0]));
+    let mut previous = i64::from(ids[0]) - 1;
+    for &id in ids.iter() {
+        put_varint(out, (i64::from(id) - previous - 1) as u64);
+        previous = i64::from(id);
+    }
+    1
+}

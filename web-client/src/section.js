@@ -1,0 +1,131 @@
+// A liquid surface cut from a convex mesh: the polygon where the plane at a world height meets
+// the mesh at a pose (docs/wire.md: protocol 3 sends pose and level, not polygons). The mesh's
+// edges and the scratch arrays are made once per mesh; a cut allocates nothing.
+
+/** A level this close to the mesh's lowest or highest point is cut just inside it. */
+const INSET = 1e-9;
+
+export class Section {
+  /** `mesh`: {vertices: [[x, y, z]...], triangles: [[a, b, c]...]} in the container's frame. */
+  constructor(mesh) {
+    const vertices = mesh.vertices || [];
+    this.vertices = new Float64Array(vertices.length * 3);
+    let radius = 0;
+    vertices.forEach((v, i) => {
+      this.vertices.set(v, i * 3);
+      radius = Math.max(radius, Math.hypot(v[0], v[1], v[2]));
+    });
+    this.inset = INSET * Math.max(radius, 1e-6);
+    const seen = new Set();
+    const edges = [];
+    for (const t of mesh.triangles || []) {
+      for (let k = 0; k < 3; k++) {
+        const a = Math.min(t[k], t[(k + 1) % 3]);
+        const b = Math.max(t[k], t[(k + 1) % 3]);
+        const key = a * 4294967296 + b;
+        if (!seen.has(key)) {
+          seen.add(key);
+          edges.push(a, b);
+        }
+      }
+    }
+    this.edges = Uint32Array.from(edges);
+    /** Most vertices a cut can have: a convex polygon has one per face it crosses. */
+    this.capacity = Math.max(3, (mesh.triangles || []).length);
+    this.heights = new Float64Array(vertices.length);
+    this.points = new Float64Array(this.capacity * 3);
+    this.angles = new Float64Array(this.capacity);
+    this.order = new Uint32Array(this.capacity);
+  }
+
+  /**
+   * Cuts at world height `level` with the mesh at `pos` / `quat` ([x, y, z, w]); writes the
+   * polygon's world vertices, counter-clockwise seen from above, into `out`; returns how many.
+   */
+  cut(pos, quat, level, out) {
+    const [qx, qy, qz, qw] = quat;
+    // World up in the container's frame: the inverse rotation applied to (0, 1, 0).
+    const ux = 2 * (qx * qy + qw * qz);
+    const uy = 1 - 2 * (qx * qx + qz * qz);
+    const uz = 2 * (qy * qz - qw * qx);
+    const v = this.vertices;
+    const hs = this.heights;
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (let i = 0; i < hs.length; i++) {
+      const h = ux * v[i * 3] + uy * v[i * 3 + 1] + uz * v[i * 3 + 2];
+      hs[i] = h;
+      if (h < lo) lo = h;
+      if (h > hi) hi = h;
+    }
+    if (!(hi - lo > 2 * this.inset)) return 0;
+    const h = Math.min(Math.max(level - pos[1], lo + this.inset), hi - this.inset);
+    const e = this.edges;
+    const pts = this.points;
+    let n = 0;
+    let cx = 0;
+    let cy = 0;
+    let cz = 0;
+    for (let k = 0; k < e.length && n < this.capacity; k += 2) {
+      const a = e[k];
+      const b = e[k + 1];
+      const da = hs[a] - h;
+      const db = hs[b] - h;
+      if (da < 0 === db < 0) continue;
+      const t = da / (da - db);
+      for (let c = 0; c < 3; c++) pts[n * 3 + c] = v[a * 3 + c] + t * (v[b * 3 + c] - v[a * 3 + c]);
+      cx += pts[n * 3];
+      cy += pts[n * 3 + 1];
+      cz += pts[n * 3 + 2];
+      n++;
+    }
+    if (n < 3) return 0;
+    cx /= n;
+    cy /= n;
+    cz /= n;
+    // A basis of the plane: s perpendicular to up, w = up × s; angles about the centroid.
+    let sx = Math.abs(ux) < 0.9 ? 1 : 0;
+    let sy = Math.abs(ux) < 0.9 ? 0 : 1;
+    let sz = 0;
+    const dot = sx * ux + sy * uy + sz * uz;
+    sx -= dot * ux;
+    sy -= dot * uy;
+    sz -= dot * uz;
+    const wx = uy * sz - uz * sy;
+    const wy = uz * sx - ux * sz;
+    const wz = ux * sy - uy * sx;
+    const angles = this.angles;
+    const order = this.order;
+    for (let i = 0; i < n; i++) {
+      const dx = pts[i * 3] - cx;
+      const dy = pts[i * 3 + 1] - cy;
+      const dz = pts[i * 3 + 2] - cz;
+      angles[i] = Math.atan2(dx * wx + dy * wy + dz * wz, dx * sx + dy * sy + dz * sz);
+      order[i] = i;
+    }
+    order.subarray(0, n).sort((i, j) => angles[i] - angles[j]);
+    // Into the world; points that coincide (a vertex on the plane meets several edges) once.
+    const tiny = this.inset;
+    let m = 0;
+    for (let k = 0; k < n; k++) {
+      const i = order[k];
+      const x = pts[i * 3];
+      const y = pts[i * 3 + 1];
+      const z = pts[i * 3 + 2];
+      // Rotate by the quaternion: p' = p + 2w (q × p) + 2 q × (q × p).
+      const tx = 2 * (qy * z - qz * y);
+      const ty = 2 * (qz * x - qx * z);
+      const tz = 2 * (qx * y - qy * x);
+      const X = x + qw * tx + (qy * tz - qz * ty) + pos[0];
+      const Y = y + qw * ty + (qz * tx - qx * tz) + pos[1];
+      const Z = z + qw * tz + (qx * ty - qy * tx) + pos[2];
+      if (m > 0 && Math.abs(X - out[m * 3 - 3]) <= tiny && Math.abs(Y - out[m * 3 - 2]) <= tiny && Math.abs(Z - out[m * 3 - 1]) <= tiny) continue;
+      out[m * 3] = X;
+      out[m * 3 + 1] = Y;
+      out[m * 3 + 2] = Z;
+      m++;
+    }
+    if (m > 1 && Math.abs(out[0] - out[m * 3 - 3]) <= tiny && Math.abs(out[1] - out[m * 3 - 2]) <= tiny && Math.abs(out[2] - out[m * 3 - 1]) <= tiny) m--;
+    return m >= 3 ? m : 0;
+  }
+}
