@@ -1,7 +1,11 @@
 // The WebSocket to /ws: decodes what arrives into the shared state, reconnects with
-// exponential back-off, and sends the controller's JSON messages.
+// exponential back-off, and sends the controller's JSON messages. A server that speaks another
+// protocol makes the page reload once (to fetch the viewer that server serves).
 
-import { applyFrame, applyHello, PROTOCOL } from './state.js';
+import { applyFrame, applyHello, applyWelcome, PROTOCOL } from './state.js';
+
+/** The protocol the page last reloaded for (sessionStorage): it reloads once per protocol. */
+export const RELOADED_FOR = 'pourlab.reloadedForProtocol';
 
 const BACKOFF_MIN_MS = 250;
 const BACKOFF_MAX_MS = 5000;
@@ -69,10 +73,11 @@ export class Connection {
     } catch {
       return;
     }
-    if (msg.type === 'hello') {
-      if (msg.protocol !== PROTOCOL) {
-        this.state.lastError = `the server speaks wire protocol ${msg.protocol}; this viewer speaks ${PROTOCOL} (rebuild it)`;
-      }
+    if ((msg.type === 'welcome' || msg.type === 'hello') && !this.speaks(msg.protocol)) return;
+    if (msg.type === 'welcome') {
+      applyWelcome(this.state, msg);
+    } else if (msg.type === 'hello') {
+      sessionStorage.removeItem(RELOADED_FOR);
       applyHello(this.state, msg);
       this.state.connected = true;
       this.state.connectionState = 'connected';
@@ -81,6 +86,21 @@ export class Connection {
     } else {
       this.onMessage(msg);
     }
+  }
+
+  /**
+   * Whether this viewer speaks `protocol`. If not, the page reloads, once for that protocol:
+   * the server serves the viewer that speaks it. After that it only says so.
+   */
+  speaks(protocol) {
+    if (protocol === PROTOCOL) return true;
+    if (sessionStorage.getItem(RELOADED_FOR) !== String(protocol)) {
+      sessionStorage.setItem(RELOADED_FOR, String(protocol));
+      location.reload();
+    } else {
+      this.state.lastError = `the server speaks wire protocol ${protocol}; this viewer speaks ${PROTOCOL} (reloading did not help: rebuild it)`;
+    }
+    return false;
   }
 
   scheduleRetry() {

@@ -1,26 +1,56 @@
 // Particles in flight, as the wire sends them: emissions (id, p0, v0, t0) and ends (id).
 // A dense structure of arrays (swap-remove keeps it dense) plus an open-addressing hash table
-// from id to slot, all preallocated: decoding a frame allocates nothing.
+// from id to slot. It grows by doubling up to the server's bound on particles in flight, so a
+// quiet scene holds little; decoding a frame allocates only when the store grows.
 
-export const MAX_PARTICLES = 100_000;
-
-const TABLE_BITS = 18; // 262 144 buckets: load factor <= 0.38 at MAX_PARTICLES
-const TABLE_SIZE = 1 << TABLE_BITS;
-const TABLE_MASK = TABLE_SIZE - 1;
+/** The server's bound on particles in flight (liquid's `MAX_PARTICLES`). */
+export const MAX_PARTICLES = 2_000_000;
+const INITIAL_CAPACITY = 16_384;
 const EMPTY = -1;
 
+/** Table bits for `capacity` particles: a load factor of at most 0.38. */
+function tableBits(capacity) {
+  return Math.max(4, Math.ceil(Math.log2(capacity / 0.38)));
+}
+
 export class ParticleStore {
-  constructor(capacity = MAX_PARTICLES) {
-    this.capacity = capacity;
+  constructor(limit = MAX_PARTICLES, capacity = Math.min(INITIAL_CAPACITY, limit)) {
+    /** The most it will ever hold; `capacity` is what it holds now. */
+    this.limit = limit;
     this.count = 0;
+    this.allocate(capacity);
+    /** Emissions dropped because the store was full (shown in the panel). */
+    this.dropped = 0;
+  }
+
+  allocate(capacity) {
+    this.capacity = capacity;
     this.id = new Uint32Array(capacity);
     this.p0 = new Float32Array(capacity * 3);
     this.v0 = new Float32Array(capacity * 3);
     this.t0 = new Float64Array(capacity);
-    this.keys = new Uint32Array(TABLE_SIZE);
-    this.slots = new Int32Array(TABLE_SIZE).fill(EMPTY);
-    /** Emissions dropped because the store was full (shown in the panel). */
-    this.dropped = 0;
+    this.bits = tableBits(capacity);
+    this.mask = (1 << this.bits) - 1;
+    this.keys = new Uint32Array(1 << this.bits);
+    this.slots = new Int32Array(1 << this.bits).fill(EMPTY);
+  }
+
+  /** Doubles the capacity (up to the limit), keeping every particle; false at the limit. */
+  grow() {
+    if (this.capacity >= this.limit) return false;
+    const old = { id: this.id, p0: this.p0, v0: this.v0, t0: this.t0 };
+    const n = this.count;
+    this.allocate(Math.min(this.capacity * 2, this.limit));
+    this.id.set(old.id.subarray(0, n));
+    this.p0.set(old.p0.subarray(0, n * 3));
+    this.v0.set(old.v0.subarray(0, n * 3));
+    this.t0.set(old.t0.subarray(0, n));
+    for (let s = 0; s < n; s++) {
+      const b = this.bucket(this.id[s]);
+      this.keys[b] = this.id[s];
+      this.slots[b] = s;
+    }
+    return true;
   }
 
   clear() {
@@ -28,27 +58,30 @@ export class ParticleStore {
     this.slots.fill(EMPTY);
   }
 
-  static hash(id) {
+  hash(id) {
     // Fibonacci hashing of a u32.
-    return (Math.imul(id, 0x9e3779b1) >>> (32 - TABLE_BITS)) & TABLE_MASK;
+    return (Math.imul(id, 0x9e3779b1) >>> (32 - this.bits)) & this.mask;
   }
 
   /** The bucket holding `id`, or the empty bucket where it would go. */
   bucket(id) {
-    let b = ParticleStore.hash(id);
-    const { keys, slots } = this;
-    while (slots[b] !== EMPTY && keys[b] !== id) b = (b + 1) & TABLE_MASK;
+    let b = this.hash(id);
+    const { keys, slots, mask } = this;
+    while (slots[b] !== EMPTY && keys[b] !== id) b = (b + 1) & mask;
     return b;
   }
 
   /** Starts (or restarts, for an id seen before) a parabola from `p0` with `v0` ([x, y, z]) at `t0`. */
   emit(id, p0, v0, t0) {
-    const b = this.bucket(id);
+    let b = this.bucket(id);
     let s = this.slots[b];
     if (s === EMPTY) {
       if (this.count >= this.capacity) {
-        this.dropped++;
-        return;
+        if (!this.grow()) {
+          this.dropped++;
+          return;
+        }
+        b = this.bucket(id);
       }
       s = this.count++;
       this.slots[b] = s;
@@ -91,13 +124,13 @@ export class ParticleStore {
 
   /** Linear-probing deletion by backward shift (no tombstones). */
   deleteBucket(b) {
-    const { keys, slots } = this;
+    const { keys, slots, mask } = this;
     let hole = b;
     let j = b;
     for (;;) {
-      j = (j + 1) & TABLE_MASK;
+      j = (j + 1) & mask;
       if (slots[j] === EMPTY) break;
-      const home = ParticleStore.hash(keys[j]);
+      const home = this.hash(keys[j]);
       // Can the entry at j move into the hole? Only if its home is not in (hole, j].
       const between = hole <= j ? home > hole && home <= j : home > hole || home <= j;
       if (!between) {

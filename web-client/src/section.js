@@ -16,6 +16,8 @@ export class Section {
       radius = Math.max(radius, Math.hypot(v[0], v[1], v[2]));
     });
     this.inset = INSET * Math.max(radius, 1e-6);
+    /** Turns smaller than this (m², about (1e-6 radius)²) are straight: rounding, not corners. */
+    this.straight = (1e-6 * Math.max(radius, 1e-6)) ** 2;
     const seen = new Set();
     const edges = [];
     for (const t of mesh.triangles || []) {
@@ -36,11 +38,15 @@ export class Section {
     this.points = new Float64Array(this.capacity * 3);
     this.angles = new Float64Array(this.capacity);
     this.order = new Uint32Array(this.capacity);
+    this.keep = new Uint32Array(this.capacity);
+    this.planeA = new Float64Array(this.capacity);
+    this.planeB = new Float64Array(this.capacity);
   }
 
   /**
    * Cuts at world height `level` with the mesh at `pos` / `quat` ([x, y, z, w]); writes the
-   * polygon's world vertices, counter-clockwise seen from above, into `out`; returns how many.
+   * convex polygon's world vertices, in order around it, into `out`; returns how many (0 when
+   * the plane misses the mesh).
    */
   cut(pos, quat, level, out) {
     const [qx, qy, qz, qw] = quat;
@@ -96,36 +102,48 @@ export class Section {
     const wz = ux * sy - uy * sx;
     const angles = this.angles;
     const order = this.order;
+    const ca = this.planeA;
+    const cb = this.planeB;
     for (let i = 0; i < n; i++) {
       const dx = pts[i * 3] - cx;
       const dy = pts[i * 3 + 1] - cy;
       const dz = pts[i * 3 + 2] - cz;
-      angles[i] = Math.atan2(dx * wx + dy * wy + dz * wz, dx * sx + dy * sy + dz * sz);
+      ca[i] = dx * sx + dy * sy + dz * sz;
+      cb[i] = dx * wx + dy * wy + dz * wz;
+      angles[i] = Math.atan2(cb[i], ca[i]);
       order[i] = i;
     }
     order.subarray(0, n).sort((i, j) => angles[i] - angles[j]);
-    // Into the world; points that coincide (a vertex on the plane meets several edges) once.
-    const tiny = this.inset;
+    // Points on an edge of the polygon between two corners (a face's diagonal meets the plane
+    // there), and points that coincide (a vertex on the plane), are dropped: a convex scan.
+    const tiny = this.straight;
+    const keep = this.keep;
     let m = 0;
+    const turn = (i, j, k) => (ca[j] - ca[i]) * (cb[k] - cb[j]) - (cb[j] - cb[i]) * (ca[k] - ca[j]);
     for (let k = 0; k < n; k++) {
       const i = order[k];
+      while (m >= 2 && turn(keep[m - 2], keep[m - 1], i) <= tiny) m--;
+      keep[m++] = i;
+    }
+    while (m >= 3 && turn(keep[m - 2], keep[m - 1], keep[0]) <= tiny) m--;
+    while (m >= 3 && turn(keep[m - 1], keep[0], keep[1]) <= tiny) {
+      keep.copyWithin(0, 1, m);
+      m--;
+    }
+    if (m < 3) return 0;
+    // Into the world: rotate by the quaternion, p' = p + w t + q × t with t = 2 q × p.
+    for (let k = 0; k < m; k++) {
+      const i = keep[k];
       const x = pts[i * 3];
       const y = pts[i * 3 + 1];
       const z = pts[i * 3 + 2];
-      // Rotate by the quaternion: p' = p + 2w (q × p) + 2 q × (q × p).
       const tx = 2 * (qy * z - qz * y);
       const ty = 2 * (qz * x - qx * z);
       const tz = 2 * (qx * y - qy * x);
-      const X = x + qw * tx + (qy * tz - qz * ty) + pos[0];
-      const Y = y + qw * ty + (qz * tx - qx * tz) + pos[1];
-      const Z = z + qw * tz + (qx * ty - qy * tx) + pos[2];
-      if (m > 0 && Math.abs(X - out[m * 3 - 3]) <= tiny && Math.abs(Y - out[m * 3 - 2]) <= tiny && Math.abs(Z - out[m * 3 - 1]) <= tiny) continue;
-      out[m * 3] = X;
-      out[m * 3 + 1] = Y;
-      out[m * 3 + 2] = Z;
-      m++;
+      out[k * 3] = x + qw * tx + (qy * tz - qz * ty) + pos[0];
+      out[k * 3 + 1] = y + qw * ty + (qz * tx - qx * tz) + pos[1];
+      out[k * 3 + 2] = z + qw * tz + (qx * ty - qy * tx) + pos[2];
     }
-    if (m > 1 && Math.abs(out[0] - out[m * 3 - 3]) <= tiny && Math.abs(out[1] - out[m * 3 - 2]) <= tiny && Math.abs(out[2] - out[m * 3 - 1]) <= tiny) m--;
-    return m >= 3 ? m : 0;
+    return m;
   }
 }

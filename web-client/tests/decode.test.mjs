@@ -1,108 +1,198 @@
-// The wire decoder and the particle store, without a browser: frames built by hand to the
-// layout of docs/wire.md.
+// The wire decoder (protocol 3 of docs/wire.md), the surface cut and the particle store,
+// without a browser: frames built by hand by the small encoder below, written from the document.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { applyFrame, applyHello, createState, FLAG_RESYNC, NO_GROUP, PROTOCOL } from '../src/state.js';
+import { applyFrame, applyHello, applyWelcome, createState, FLAG_RESYNC, NO_GROUP, PROTOCOL } from '../src/state.js';
 import { ParticleStore } from '../src/particles.js';
+import { Section } from '../src/section.js';
+
+// A unit cube (0..1 on each axis) as a closed triangle mesh.
+const CUBE = {
+  vertices: [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
+  triangles: [[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6], [1, 2, 6], [1, 6, 5], [0, 4, 7], [0, 7, 3]],
+  mouth: [6, 7],
+};
 
 const HELLO = {
   type: 'hello',
-  protocol: 2,
-  role: 'controller',
-  slot: 2,
+  protocol: PROTOCOL,
   gravity: [0, -9.81, 0],
   ground_y: 0,
-  containers: [{ index: 0, id: 'cup', movable: true, capacity_ml: 500, mesh: { vertices: [], triangles: [], mouth: [] } }],
-  sources: [],
+  containers: [{ index: 0, id: 'cup', movable: true, capacity_ml: 500, mesh: CUBE }],
+  sources: [{ index: 0, id: 'tap', position: [0.15, 0.45, 0], velocity: [0, -0.3, 0], rate_ml_per_s: 60, on: true }],
 };
 
-const region = (parent) => ({ parent, capacity_ml: 100, mesh: { vertices: [], triangles: [], mouth: [] }, connection_faces: [] });
+const region = (parent) => ({ parent, capacity_ml: 100, mesh: CUBE, connection_faces: [] });
 const CONCAVE_HELLO = {
   ...HELLO,
-  containers: [
-    HELLO.containers[0],
-    { index: 1, id: 'flask', movable: false, capacity_ml: 300, mesh: { vertices: [], triangles: [], mouth: [] }, regions: [region(null), region(0), region(0)] },
-  ],
+  containers: [HELLO.containers[0], { index: 1, id: 'flask', movable: false, capacity_ml: 300, mesh: CUBE, regions: [region(null), region(0), region(0)] }],
 };
 
-const regionBytes = (c) => (c.regions || []).reduce((s, r) => s + 16 + r.poly.length * 12, 0);
+// --- a small encoder, per docs/wire.md --------------------------------------------------------
 
-/**
- * Encodes one frame: containers [{pos, quat, vol, max, sy, poly, holder, regions: [{vol, level,
- * group, surfaceGroup, has, poly}]}], emissions, ends.
- */
-function frame({ t = 1, step = 1000, flags = 0, containers = [], emissions = [], ends = [] }) {
-  const size =
-    72 + containers.reduce((s, c) => s + 48 + c.poly.length * 12 + regionBytes(c), 0) + 4 + emissions.length * 36 + 4 + ends.length * 8;
-  const buf = new ArrayBuffer(size);
-  const dv = new DataView(buf);
-  dv.setUint8(0, PROTOCOL);
-  dv.setUint8(1, 1);
-  dv.setUint16(2, containers.length, true);
-  dv.setUint32(4, flags, true);
-  dv.setFloat64(8, t, true);
-  dv.setBigUint64(16, BigInt(step), true);
-  [10, 20, 25, 1, 4, 0].forEach((v, i) => dv.setFloat64(24 + 8 * i, v, true));
-  let o = 72;
-  for (const c of containers) {
-    [...c.pos, ...c.quat, c.vol, c.max, c.sy].forEach((v, i) => dv.setFloat32(o + 4 * i, v, true));
-    dv.setUint16(o + 40, c.poly.length, true);
-    dv.setUint16(o + 42, c.holder ?? 0xffff, true);
-    o += 44;
-    for (const p of c.poly) for (const v of p) dv.setFloat32(o, v, true), (o += 4);
-    const regions = c.regions || [];
-    dv.setUint16(o, regions.length, true);
-    o += 4;
-    for (const r of regions) {
-      dv.setFloat32(o, r.vol, true);
-      dv.setFloat32(o + 4, r.level, true);
-      dv.setUint16(o + 8, r.group, true);
-      dv.setUint16(o + 10, r.surfaceGroup, true);
-      dv.setUint8(o + 12, r.has ? 1 : 0);
-      dv.setUint16(o + 14, r.poly.length, true);
-      o += 16;
-      for (const p of r.poly) for (const v of p) dv.setFloat32(o, v, true), (o += 4);
+class Out {
+  constructor() {
+    this.b = [];
+  }
+  u8(v) {
+    this.b.push(v & 255);
+  }
+  u16(v) {
+    this.u8(v);
+    this.u8(v >> 8);
+  }
+  f32(v) {
+    const dv = new DataView(new ArrayBuffer(4));
+    dv.setFloat32(0, v, true);
+    for (let i = 0; i < 4; i++) this.u8(dv.getUint8(i));
+  }
+  f64(v) {
+    const dv = new DataView(new ArrayBuffer(8));
+    dv.setFloat64(0, v, true);
+    for (let i = 0; i < 8; i++) this.u8(dv.getUint8(i));
+  }
+  varint(v) {
+    while (v >= 128) {
+      this.u8((v % 128) | 128);
+      v = Math.floor(v / 128);
     }
+    this.u8(v);
   }
-  dv.setUint32(o, emissions.length, true);
-  o += 4;
-  for (const e of emissions) {
-    dv.setUint32(o, e.id, true);
-    [...e.p0, ...e.v0].forEach((v, i) => dv.setFloat32(o + 4 + 4 * i, v, true));
-    dv.setFloat64(o + 28, e.t0, true);
-    o += 36;
+  signed(v) {
+    this.varint(v >= 0 ? 2 * v : -2 * v - 1);
   }
-  dv.setUint32(o, ends.length, true);
-  o += 4;
-  for (const e of ends) {
-    dv.setUint32(o, e.id, true);
-    dv.setUint8(o + 4, e.reason ?? 0, true);
-    dv.setUint16(o + 6, e.container ?? 0, true);
-    o += 8;
+  part(inner) {
+    this.varint(inner.b.length);
+    this.b.push(...inner.b);
   }
-  return buf;
 }
 
-const cup = (over = {}) => ({ pos: [0.1, 0, 0], quat: [0, 0, 0, 1], vol: 42, max: 480, sy: 0.02, poly: [[0, 0.02, 0], [1, 0.02, 0], [1, 0.02, 1]], holder: 2, ...over });
+const Q = { p: 1e-4, v: 1e-3, t: 1e-4 };
+const round = (x) => Math.sign(x) * Math.round(Math.abs(x));
 
-test('a frame decodes into the state', () => {
-  const s = createState();
-  applyHello(s, HELLO);
-  assert.equal(s.slot, 2);
-  const emissions = [{ id: 7, p0: [0, 1, 0], v0: [0, -1, 0], t0: 0.5 }];
-  assert.ok(applyFrame(s, frame({ t: 1.25, step: 1250, containers: [cup()], emissions }), 100));
-  assert.equal(s.time, 1.25);
-  assert.equal(s.step, 1250);
-  assert.equal(s.ledger[2], 25);
-  const c = s.containers[0];
-  assert.ok(Math.abs(c.pos[0] - 0.1) < 1e-6);
-  assert.equal(c.volume_ml, 42);
-  assert.equal(c.surfaceCount, 3);
-  assert.equal(c.holder, 2);
-  assert.equal(s.particles.count, 1);
-  assert.equal(s.particles.t0[0], 0.5);
-});
+function containerRecord(out, index, c) {
+  let mask = 0;
+  const f = new Out();
+  if (c.pos) {
+    mask |= 1;
+    [...c.pos, ...c.quat].forEach((v) => f.f32(v));
+  }
+  if (c.vol !== undefined) (mask |= 2), f.f32(c.vol);
+  if (c.max !== undefined) (mask |= 4), f.f32(c.max);
+  if (c.level !== undefined) (mask |= 8), f.f32(c.level), f.u8(c.has ? 1 : 0);
+  if (c.holder !== undefined) (mask |= 16), f.u16(c.holder);
+  if (c.regions) {
+    mask |= 32;
+    f.varint(c.regions.length);
+    for (const r of c.regions) {
+      let rmask = 0;
+      const g = new Out();
+      if (r.vol !== undefined) (rmask |= 1), g.f32(r.vol);
+      if (r.level !== undefined) (rmask |= 2), g.f32(r.level), g.u8(r.has ? 1 : 0);
+      if (r.group !== undefined) (rmask |= 4), g.varint(r.group), g.varint(r.surfaceGroup === NO_GROUP ? 0 : r.surfaceGroup + 1);
+      f.varint(r.index);
+      f.varint(rmask);
+      f.part(g);
+    }
+  }
+  if (c.extra) (mask |= 1 << 12), c.extra.forEach((v) => f.u8(v));
+  out.varint(index);
+  out.varint(mask);
+  out.part(f);
+}
+
+function emissionGroup(out, { source = null, list }, hello = HELLO) {
+  let p = [0, 0, 0];
+  let v = [0, 0, 0];
+  if (source !== null) {
+    out.u8(1);
+    out.varint(source);
+    p = hello.sources[source].position.map((x) => round(x / Q.p));
+    v = hello.sources[source].velocity.map((x) => round(x / Q.v));
+  } else out.u8(2);
+  out.varint(list.length);
+  const q = list.map((e) => ({ id: e.id, p: e.p0.map((x) => round(x / Q.p)), v: e.v0.map((x) => round(x / Q.v)), t: round(e.t0 / Q.t) }));
+  out.varint(q[0].id);
+  out.signed(q[0].t);
+  let id = q[0].id - 1;
+  let t = q[0].t;
+  for (const e of q) {
+    const newP = e.p.some((x, k) => x !== p[k]);
+    const newV = e.v.some((x, k) => x !== v[k]);
+    const d = e.id - id - 1;
+    out.varint((d >= 0 ? 2 * d : -2 * d - 1) * 4 + (newP ? 1 : 0) + (newV ? 2 : 0));
+    out.signed(e.t - t);
+    if (newP) e.p.forEach((x, k) => out.signed(x - p[k]));
+    if (newV) e.v.forEach((x, k) => out.signed(x - v[k]));
+    [id, t, p, v] = [e.id, e.t, e.p, e.v];
+  }
+}
+
+function endGroup(out, { container = null, ids }) {
+  out.u8(container === null ? 4 : 3);
+  if (container !== null) out.varint(container);
+  const sorted = [...ids].sort((a, b) => a - b);
+  out.varint(sorted.length);
+  out.varint(sorted[0]);
+  let prev = sorted[0] - 1;
+  for (const id of sorted) out.varint(id - prev - 1), (prev = id);
+}
+
+/** One frame: containers [[index, record]], emission groups, end groups, ledger, rates. */
+function frame({ t = 1, step = 1000, flags = 0, containers = null, emissions = [], ends = [], ledger = null, rates = null, unknownSection = false, hello = HELLO }) {
+  const out = new Out();
+  out.u8(PROTOCOL);
+  out.u8(1);
+  out.u16(flags);
+  let sections = 0;
+  if (containers) sections |= 1;
+  if (emissions.length || ends.length) sections |= 2;
+  if (ledger) sections |= 4;
+  if (rates) sections |= 8;
+  if (unknownSection) sections |= 1 << 9;
+  for (let i = 0; i < 4; i++) out.u8((sections >>> (8 * i)) & 255);
+  out.f64(t);
+  out.f64(0);
+  const head = new DataView(new ArrayBuffer(8));
+  head.setBigUint64(0, BigInt(step), true);
+  out.b.splice(16, 8, ...new Uint8Array(head.buffer));
+  if (containers) {
+    const s = new Out();
+    s.varint(containers.length);
+    for (const [i, c] of containers) containerRecord(s, i, c);
+    out.part(s);
+  }
+  if (emissions.length || ends.length) {
+    const s = new Out();
+    s.varint(emissions.length + ends.length);
+    emissions.forEach((g) => emissionGroup(s, g, hello));
+    ends.forEach((g) => endGroup(s, g));
+    out.part(s);
+  }
+  if (ledger) {
+    const s = new Out();
+    ledger.forEach((v) => s.f64(v));
+    out.part(s);
+  }
+  if (rates) {
+    const s = new Out();
+    rates.forEach((v) => s.f64(v));
+    out.part(s);
+  }
+  if (unknownSection) {
+    const s = new Out();
+    [1, 2, 3, 4, 5].forEach((v) => s.u8(v));
+    out.part(s);
+  }
+  return new Uint8Array(out.b).buffer;
+}
+
+const cup = (over = {}) => ({ pos: [0.1, 0, 0], quat: [0, 0, 0, 1], vol: 42, max: 480, level: 0.5, has: true, holder: 2, ...over });
+const em = (id, over = {}) => ({ id, p0: [0, 1, 0], v0: [0, -1, 0], t0: 0.5, ...over });
+const close = (a, b, tol = 1e-6) => Math.abs(a - b) <= tol;
+
+// --- tests -----------------------------------------------------------------------------------
 
 test('the hello says where the world came from', () => {
   const s = createState();
@@ -114,14 +204,64 @@ test('the hello says where the world came from', () => {
   assert.equal(s.resetReason, null, 'an unknown reason is not passed on');
 });
 
+test('the welcome gives the role; a full frame decodes into the state', () => {
+  const s = createState();
+  applyWelcome(s, { type: 'welcome', protocol: PROTOCOL, role: 'controller', slot: 2 });
+  applyHello(s, HELLO);
+  assert.equal(s.role, 'controller');
+  assert.equal(s.slot, 2);
+  const f = frame({
+    t: 1.25,
+    step: 1250,
+    flags: FLAG_RESYNC,
+    containers: [[0, cup()]],
+    emissions: [{ source: 0, list: [em(7, { p0: [0.15, 0.45, 0], v0: [0.01, -0.3, 0], t0: 1.2 }), em(8, { p0: [0.15, 0.45, 0], v0: [0, -0.31, 0.02], t0: 1.2016 })] }, { list: [em(3)] }],
+    ledger: [10, 20, 25, 1, 4, 0],
+    rates: [998.5, NaN],
+  });
+  assert.ok(applyFrame(s, f, 100));
+  assert.equal(s.time, 1.25);
+  assert.equal(s.step, 1250);
+  assert.equal(s.ledger[2], 25);
+  assert.deepEqual(s.serverRates, { stepsPerSecond: 998.5, framesPerSecond: null });
+  const c = s.containers[0];
+  assert.ok(close(c.pos[0], 0.1));
+  assert.equal(c.volume_ml, 42);
+  assert.equal(c.holder, 2);
+  assert.equal(c.surfaceCount, 4, 'the cube cut level: a square');
+  for (let k = 0; k < 4; k++) assert.ok(close(c.surface[k * 3 + 1], 0.5), 'at the level');
+  assert.equal(s.particles.count, 3);
+  const slot = (id) => Array.from(s.particles.id.subarray(0, 3)).indexOf(id);
+  assert.ok(close(s.particles.v0[slot(7) * 3], 0.01));
+  assert.ok(close(s.particles.v0[slot(8) * 3 + 2], 0.02));
+  assert.ok(close(s.particles.p0[slot(8) * 3 + 1], 0.45));
+  assert.ok(close(s.particles.t0[slot(8)], 1.2016, 1e-9));
+  assert.ok(close(s.particles.t0[slot(3)], 0.5, 1e-9));
+});
+
+test('a delta changes only what it carries', () => {
+  const s = createState();
+  applyHello(s, HELLO);
+  applyFrame(s, frame({ flags: FLAG_RESYNC, containers: [[0, cup()]] }), 0);
+  assert.ok(applyFrame(s, frame({ t: 2, containers: [[0, { vol: 50, level: 0.25, has: true }]] }), 16));
+  const c = s.containers[0];
+  assert.equal(c.volume_ml, 50);
+  assert.equal(c.max_volume_ml, 480, 'kept');
+  assert.equal(c.holder, 2, 'kept');
+  assert.ok(close(c.surface[1], 0.25), 'cut again at the new level');
+  assert.ok(applyFrame(s, frame({ t: 3, ledger: [1, 2, 3, 4, 5, 6] }), 32), 'a heartbeat alone');
+  assert.equal(s.time, 3);
+  assert.equal(c.volume_ml, 50);
+  assert.equal(s.ledger[5], 6);
+});
+
 test('an emission and its end in one frame leave nothing; resync drops the old particles', () => {
   const s = createState();
   applyHello(s, HELLO);
-  const e = (id) => ({ id, p0: [0, 1, 0], v0: [0, 0, 0], t0: 0 });
-  applyFrame(s, frame({ containers: [cup()], emissions: [e(1), e(2), e(3)] }), 0);
-  applyFrame(s, frame({ containers: [cup()], emissions: [e(4)], ends: [{ id: 4 }, { id: 2, reason: 1, container: 0xffff }] }), 16);
+  applyFrame(s, frame({ emissions: [{ list: [em(1), em(2), em(3)] }] }), 0);
+  applyFrame(s, frame({ emissions: [{ list: [em(4)] }], ends: [{ container: 0, ids: [4] }, { ids: [2] }] }), 16);
   assert.equal(s.particles.count, 2);
-  applyFrame(s, frame({ flags: FLAG_RESYNC, containers: [cup()], emissions: [e(9)] }), 32);
+  applyFrame(s, frame({ flags: FLAG_RESYNC, emissions: [{ list: [em(9)] }] }), 32);
   assert.equal(s.particles.count, 1);
   assert.equal(s.particles.id[0], 9);
 });
@@ -129,84 +269,98 @@ test('an emission and its end in one frame leave nothing; resync drops the old p
 test('a frame whose lengths do not add up changes nothing', () => {
   const s = createState();
   applyHello(s, HELLO);
-  applyFrame(s, frame({ t: 1, containers: [cup()] }), 0);
-  const good = frame({ t: 2, containers: [cup({ vol: 99 })], emissions: [{ id: 1, p0: [0, 0, 0], v0: [0, 0, 0], t0: 0 }] });
-  const cut = good.slice(0, good.byteLength - 10);
+  applyFrame(s, frame({ t: 1, containers: [[0, cup()]] }), 0);
+  const good = frame({ t: 2, containers: [[0, cup({ vol: 99 })]], emissions: [{ list: [em(1)] }] });
+  const cut = good.slice(0, good.byteLength - 3);
   assert.equal(applyFrame(s, cut, 16), false);
   assert.equal(s.time, 1);
   assert.equal(s.containers[0].volume_ml, 42);
+  assert.equal(s.particles.count, 0);
   assert.equal(s.badFrames, 1);
 });
 
-const tri = (y) => [[0, y, 0], [1, y, 0], [1, y, 1]];
-const flask = (over = {}) => ({
+test('unknown sections and unknown record fields are skipped (the growth rule)', () => {
+  const s = createState();
+  applyHello(s, HELLO);
+  assert.ok(applyFrame(s, frame({ containers: [[0, cup({ extra: [7, 7, 7] })]], unknownSection: true, emissions: [{ list: [em(5)] }] }), 0));
+  assert.equal(s.containers[0].volume_ml, 42);
+  assert.equal(s.particles.count, 1);
+});
+
+const flask = () => ({
   pos: [0.3, 0, 0],
   quat: [0, 0, 0, 1],
   vol: 150,
   max: 300,
-  sy: 0.05,
-  poly: [],
+  level: 0.05,
+  has: false,
   regions: [
-    { vol: 0, level: NaN, group: 0, surfaceGroup: NO_GROUP, has: false, poly: [] },
-    { vol: 100, level: 0.05, group: 1, surfaceGroup: 1, has: true, poly: tri(0.05) },
-    { vol: 50, level: 0.07, group: 2, surfaceGroup: 2, has: true, poly: [...tri(0.07), [0, 0.07, 1]] },
+    { index: 0, vol: 0, level: NaN, has: false, group: 0, surfaceGroup: NO_GROUP },
+    { index: 1, vol: 100, level: 0.5, has: true, group: 1, surfaceGroup: 1 },
+    { index: 2, vol: 50, level: 0.75, has: true, group: 2, surfaceGroup: 2 },
   ],
-  ...over,
 });
 
-test('a concave container decodes its region records after a convex one', () => {
+test('a concave container decodes its region records and cuts each region its surface', () => {
   const s = createState();
   applyHello(s, CONCAVE_HELLO);
   assert.equal(s.containers[0].concave, false);
   assert.equal(s.containers[1].concave, true);
-  const emissions = [{ id: 3, p0: [0, 1, 0], v0: [0, 0, 0], t0: 0 }];
-  assert.ok(applyFrame(s, frame({ containers: [cup(), flask()], emissions }), 0));
-  assert.equal(s.containers[0].regionCount, 0);
+  assert.ok(applyFrame(s, frame({ flags: FLAG_RESYNC, containers: [[0, cup()], [1, flask()]] }), 0));
   const f = s.containers[1];
-  assert.equal(f.regionCount, 3);
   assert.deepEqual(
     f.regions.map((r) => [r.volume_ml, r.hasSurface, r.surfaceCount, r.levelGroup, r.surfaceGroup]),
     [
       [0, false, 0, 0, NO_GROUP],
-      [100, true, 3, 1, 1],
+      [100, true, 4, 1, 1],
       [50, true, 4, 2, 2],
     ],
   );
   assert.ok(Number.isNaN(f.regions[0].level));
-  assert.ok(Math.abs(f.regions[2].level - 0.07) < 1e-6);
-  assert.ok(Math.abs(f.regions[2].surface[10] - 0.07) < 1e-6, 'the fourth vertex of the third region');
-  // The emission after the region records decodes: the offsets add up.
-  assert.equal(s.particles.count, 1);
-  assert.equal(s.particles.id[0], 3);
-});
-
-test('a frame cut inside a region record changes nothing', () => {
-  const s = createState();
-  applyHello(s, CONCAVE_HELLO);
-  applyFrame(s, frame({ containers: [cup(), flask()] }), 0);
-  const good = frame({ t: 2, containers: [cup(), flask({ regions: flask().regions.map((r) => ({ ...r, vol: 7 })) })] });
-  assert.equal(applyFrame(s, good.slice(0, good.byteLength - 8 - 4 - 20), 16), false);
-  assert.equal(s.containers[1].regions[1].volume_ml, 100);
-  assert.equal(s.time, 1);
+  assert.ok(close(f.regions[2].surface[1], 0.75));
+  assert.ok(close(f.regions[2].surface[0], 0.3) || close(f.regions[2].surface[0], 1.3), 'placed at the pose');
+  // One region's level changes: only its record comes.
+  applyFrame(s, frame({ containers: [[1, { regions: [{ index: 2, vol: 60, level: 0.8, has: true }] }]] }), 16);
+  assert.equal(f.regions[2].volume_ml, 60);
+  assert.equal(f.regions[1].volume_ml, 100);
 });
 
 test('a frame of another protocol version is refused', () => {
   const s = createState();
   applyHello(s, HELLO);
-  const old = frame({ containers: [cup()] });
-  new DataView(old).setUint8(0, 1);
+  const old = frame({ containers: [[0, cup()]] });
+  new DataView(old).setUint8(0, 2);
   assert.equal(applyFrame(s, old, 0), false);
   assert.equal(s.frames, 0);
 });
 
-test('the particle store stays consistent under churn', () => {
-  const store = new ParticleStore(5000);
+test('the cut of a tilted cube is a convex polygon at the level', () => {
+  const section = new Section(CUBE);
+  const out = new Float32Array(section.capacity * 3);
+  // 30 degrees about z.
+  const a = Math.PI / 12;
+  const n = section.cut([0, 0, 0], [0, 0, Math.sin(a), Math.cos(a)], 0.6, out);
+  assert.ok(n >= 4 && n <= 6, `${n} vertices`);
+  let sign = 0;
+  for (let i = 0; i < n; i++) {
+    assert.ok(close(out[i * 3 + 1], 0.6, 1e-5), 'every vertex at the level');
+    const [j, k] = [(i + 1) % n, (i + 2) % n];
+    const turn = (out[j * 3] - out[i * 3]) * (out[k * 3 + 2] - out[j * 3 + 2]) - (out[j * 3 + 2] - out[i * 3 + 2]) * (out[k * 3] - out[j * 3]);
+    assert.ok(turn !== 0 && (sign === 0 || Math.sign(turn) === sign), 'convex: every turn the same way');
+    sign = Math.sign(turn);
+  }
+  assert.equal(section.cut([0, 0, 0], [0, 0, 0, 1], 5, out), 4, 'a level above the top shows the top');
+});
+
+test('the particle store stays consistent under churn and grows as it fills', () => {
+  const store = new ParticleStore(40000);
+  assert.ok(store.capacity < 40000, 'it starts small');
   const live = new Map();
   let seed = 12345;
   const rnd = () => ((seed = (Math.imul(seed, 1103515245) + 12345) >>> 0) / 2 ** 32);
   for (let i = 0; i < 200000; i++) {
-    const id = Math.floor(rnd() * 8000);
-    if (rnd() < 0.55 && live.size < 5000) {
+    const id = Math.floor(rnd() * 60000);
+    if (rnd() < 0.7 && live.size < 40000) {
       store.emit(id, [id, 0, 0], [0, 0, 0], i);
       live.set(id, i);
     } else {
@@ -214,6 +368,8 @@ test('the particle store stays consistent under churn', () => {
       live.delete(id);
     }
   }
+  assert.ok(store.capacity > 16384, 'it grew');
+  assert.equal(store.dropped, 0);
   assert.equal(store.count, live.size);
   for (let s = 0; s < store.count; s++) {
     const id = store.id[s];

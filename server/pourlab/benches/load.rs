@@ -1,9 +1,16 @@
 //! Load bench (not a test): N observer sockets on loopback against the real `pourlab` binary,
 //! a few of them deliberately slow readers and one that never reads.
 //!
-//! `cargo bench -p pourlab --bench load [-- --clients 10,100,500 --seconds 5 --slow 3]`
+//! `cargo bench -p pourlab --bench load [-- --clients 10,100,500 --seconds 5 --slow 3
+//! --wire-seconds 30]`
 //!
-//! Reported per N, over the fast clients:
+//! First the wire's cost (protocol 3, docs/wire.md): bytes per viewer (WebSocket payloads,
+//! everything after the hello) for the built-in `thesis` scene from its start over
+//! `--wire-seconds` (the cup under the tap fills and overflows, so its overflow is included),
+//! and for one still 256-segment cup holding liquid (the heartbeat alone), each on a fresh
+//! server with 10 viewers.
+//!
+//! Then the fan-out, reported per N, over the fast clients:
 //! - frames/s received per client, and kB/s per client (WebSocket payload bytes);
 //! - frame latency percentiles, as the fan-out delay: a frame's arrival at a client minus its
 //!   first arrival at any client (frames are identified by their step). Frames carry no wall
@@ -27,6 +34,7 @@ struct Args {
     clients: Vec<usize>,
     seconds: f64,
     slow: usize,
+    wire_seconds: f64,
 }
 
 fn args() -> Args {
@@ -34,6 +42,7 @@ fn args() -> Args {
         clients: vec![10, 100, 500],
         seconds: 5.0,
         slow: 3,
+        wire_seconds: 30.0,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -47,6 +56,7 @@ fn args() -> Args {
             }
             "--seconds" => a.seconds = value().parse().expect("seconds"),
             "--slow" => a.slow = value().parse().expect("a number"),
+            "--wire-seconds" => a.wire_seconds = value().parse().expect("seconds"),
             // cargo bench passes --bench; anything else is a mistake worth hearing about.
             "--bench" => {}
             other => panic!("unknown argument {other}"),
@@ -55,10 +65,12 @@ fn args() -> Args {
     a
 }
 
-fn start_server() -> (Child, String) {
+fn start_server(scene: &str) -> (Child, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_pourlab"))
         .args([
             "serve",
+            "--scene",
+            scene,
             "--bind",
             "127.0.0.1:0",
             "--no-auth",
@@ -149,6 +161,7 @@ async fn observe(url: String, kind: Reader, start: Instant, from: Instant, until
             break;
         };
         let Message::Binary(b) = m else { continue };
+        // Protocol 3: the step is at bytes 16..24 of every frame's header.
         if Instant::now() >= from {
             let step = u64::from_le_bytes(b[16..24].try_into().unwrap());
             seen.frames += 1;
@@ -169,15 +182,78 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
+/// One still 256-segment cup holding liquid, nothing else (a file the server can load).
+fn still_cup_scene() -> String {
+    let scene = r#"{"gravity": [0, -9.81, 0], "particles_per_ml": 10, "ground_y": 0, "sources": [],
+        "containers": [{ "id": "cup", "movable": true,
+            "shape": { "cylinder": { "radius": 0.04, "height": 0.1, "segments": 256 } },
+            "pose": { "position": [0, 0, 0] }, "volume_ml": 200 }]}"#;
+    let path = std::env::temp_dir().join(format!("pourlab-load-still-{}.json", std::process::id()));
+    std::fs::write(&path, scene).expect("writing the still scene");
+    path.to_string_lossy().into_owned()
+}
+
+/// Bytes and frames per viewer per second for `scene`, from its start, over `seconds`.
+fn wire_row(runtime: &tokio::runtime::Runtime, label: &str, scene: &str, seconds: f64) {
+    const VIEWERS: usize = 10;
+    let (mut server, addr) = start_server(scene);
+    let url = format!("ws://{addr}/ws");
+    let seen: Vec<Seen> = runtime.block_on(async {
+        let start = Instant::now();
+        // Counted from the first frame after the hello: the full state is the join's cost.
+        let from = start + Duration::from_millis(500);
+        let until = from + Duration::from_secs_f64(seconds);
+        let tasks: Vec<_> = (0..VIEWERS)
+            .map(|_| tokio::spawn(observe(url.clone(), Reader::Fast, start, from, until)))
+            .collect();
+        let mut seen = Vec::new();
+        for t in tasks {
+            seen.push(t.await.unwrap());
+        }
+        seen
+    });
+    let per_viewer_s = VIEWERS as f64 * seconds;
+    let bytes: u64 = seen.iter().map(|s| s.bytes).sum();
+    let frames: u64 = seen.iter().map(|s| s.frames).sum();
+    println!(
+        "{:<34} {:>9.0} {:>12.2} {:>10.1}",
+        label,
+        seconds,
+        bytes as f64 / per_viewer_s / 1024.0,
+        frames as f64 / per_viewer_s
+    );
+    let _ = server.kill();
+    let _ = server.wait();
+}
+
 fn main() {
     let args = args();
-    let (mut server, addr) = start_server();
-    let pid = server.id();
-    let tck = clock_ticks_per_second();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .unwrap();
+    println!(
+        "{:<34} {:>9} {:>12} {:>10}",
+        "wire (10 viewers)", "seconds", "KiB/s/viewer", "frames/s"
+    );
+    wire_row(
+        &runtime,
+        "thesis, from its start",
+        "thesis",
+        args.wire_seconds,
+    );
+    let still = still_cup_scene();
+    wire_row(
+        &runtime,
+        "still 256-segment cup with liquid",
+        &still,
+        args.wire_seconds.min(10.0),
+    );
+    let _ = std::fs::remove_file(&still);
+    println!();
+    let (mut server, addr) = start_server("thesis");
+    let pid = server.id();
+    let tck = clock_ticks_per_second();
     println!(
         "{:>7} {:>5} {:>10} {:>8} {:>8} {:>8} {:>10} {:>9} {:>10} {:>10} {:>10}",
         "clients",

@@ -5,7 +5,6 @@
 
 import * as THREE from 'three';
 import { toCreasedNormals } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
-import { MAX_SURFACE } from '../state.js';
 import { WATER, WATER_SURFACE } from './palette.js';
 
 /** Faces meeting at a sharper angle than this keep their own normals (a crease). */
@@ -92,7 +91,8 @@ export class ContainerPart {
     this.body.renderOrder = 1;
     this.body.visible = false;
 
-    this.surface = makeSurfaceFan();
+    // A plane cuts a convex mesh in at most one polygon vertex per face.
+    this.surface = makeSurfaceFan(Math.max(3, mesh.triangles.length));
     this.surfAttr = this.surface.geometry.getAttribute('position');
     this.normAttr = this.surface.geometry.getAttribute('normal');
 
@@ -160,21 +160,21 @@ export class ContainerPart {
   }
 }
 
-/** A surface of up to MAX_SURFACE vertices as a fan (0, i, i + 1), empty until a frame fills it. */
-function makeSurfaceFan() {
+/** A surface of up to `capacity` vertices as a fan (0, i, i + 1), empty until a frame fills it. */
+function makeSurfaceFan(capacity) {
   const geometry = new THREE.BufferGeometry();
-  const positions = new THREE.BufferAttribute(new Float32Array(MAX_SURFACE * 3), 3);
+  const positions = new THREE.BufferAttribute(new Float32Array(capacity * 3), 3);
   positions.setUsage(THREE.DynamicDrawUsage);
   geometry.setAttribute('position', positions);
-  const fan = new Uint16Array((MAX_SURFACE - 2) * 3);
-  for (let i = 0; i < MAX_SURFACE - 2; i++) {
+  const fan = capacity > 65535 ? new Uint32Array((capacity - 2) * 3) : new Uint16Array((capacity - 2) * 3);
+  for (let i = 0; i < capacity - 2; i++) {
     fan[i * 3] = 0;
     fan[i * 3 + 1] = i + 1;
     fan[i * 3 + 2] = i + 2;
   }
   geometry.setIndex(new THREE.BufferAttribute(fan, 1));
   geometry.setDrawRange(0, 0);
-  const normals = new THREE.BufferAttribute(new Float32Array(MAX_SURFACE * 3), 3);
+  const normals = new THREE.BufferAttribute(new Float32Array(capacity * 3), 3);
   normals.setUsage(THREE.DynamicDrawUsage);
   geometry.setAttribute('normal', normals);
   const surface = new THREE.Mesh(

@@ -1,10 +1,10 @@
 // The droplets: one point cloud over a preallocated buffer for every particle the store can
 // hold, each placed on its parabola at the displayed simulated time. Reads the particle store,
 // gravity and ground height from the state; owns only its buffer and its upload range.
-// `draw` allocates nothing.
+// The buffer follows the store's capacity (it grows with it); otherwise `draw` allocates
+// nothing.
 
 import * as THREE from 'three';
-import { MAX_PARTICLES } from '../particles.js';
 import { WATER } from './palette.js';
 
 /** Drawn droplet diameter limits (m): too small to see, too large to read as a stream. */
@@ -13,14 +13,11 @@ const MAX_DROPLET_M = 0.02;
 
 export class ParticleView {
   constructor() {
-    this.positions = new Float32Array(MAX_PARTICLES * 3);
     const geometry = new THREE.BufferGeometry();
-    const attr = new THREE.BufferAttribute(this.positions, 3);
-    attr.setUsage(THREE.DynamicDrawUsage);
-    geometry.setAttribute('position', attr);
     geometry.setDrawRange(0, 0);
     geometry.boundingSphere = new THREE.Sphere(new THREE.Vector3(), 1e6); // never culled
-    this.attr = attr;
+    this.geometry = geometry;
+    this.allocate(16_384);
     this.uploadRange = { start: 0, count: 0 };
     const material = new THREE.ShaderMaterial({
       uniforms: {
@@ -58,6 +55,15 @@ export class ParticleView {
     this.drawn = 0;
   }
 
+  /** A position buffer for `capacity` droplets (three.js buffers cannot grow in place). */
+  allocate(capacity) {
+    this.positions = new Float32Array(capacity * 3);
+    const attr = new THREE.BufferAttribute(this.positions, 3);
+    attr.setUsage(THREE.DynamicDrawUsage);
+    this.geometry.setAttribute('position', attr);
+    this.attr = attr;
+  }
+
   /** The drawn droplet size from the scene's particles per mL: a sphere of a droplet's volume. */
   setDropletSize(particlesPerMl) {
     const dropletM3 = 1e-6 / Math.max(particlesPerMl, 1e-3);
@@ -78,6 +84,11 @@ export class ParticleView {
   /** Places every particle of `state.particles` above the ground at simulated time `t`. */
   draw(state, t) {
     const store = state.particles;
+    if (store.capacity * 3 > this.positions.length) {
+      // The old buffer goes with its attribute: the geometry uploads the new one.
+      this.geometry.dispose();
+      this.allocate(store.capacity);
+    }
     const gx = state.gravity[0] * 0.5;
     const gy = state.gravity[1] * 0.5;
     const gz = state.gravity[2] * 0.5;
