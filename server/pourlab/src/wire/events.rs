@@ -137,10 +137,11 @@ impl EventEncoder {
         self.pending = 0;
     }
 
-    /// A new world: its taps and ids are its own.
+    /// A new world: its taps and ids are its own (learnt again at its first step).
     pub fn clear_world(&mut self) {
         self.clear();
         self.sources.clear();
+        self.by_source.clear();
         self.newest = None;
     }
 
@@ -148,8 +149,7 @@ impl EventEncoder {
     /// particle's emissions) and forgets them; returns how many groups.
     pub fn encode(&mut self, out: &mut impl BufMut) -> u32 {
         let mut groups = 0;
-        for (s, list) in self.by_source.iter().enumerate() {
-            let origin = self.sources[s];
+        for (s, (origin, list)) in self.sources.iter().zip(&self.by_source).enumerate() {
             groups += put_emissions(out, Some(s as u64), (origin.p0, origin.v0), list);
         }
         groups += put_emissions(out, None, ([0; 3], [0; 3]), &self.other);

@@ -239,6 +239,21 @@ mod tests {
     }
 
     #[test]
+    fn a_new_world_published_before_its_first_step_encodes() {
+        let (_, scene) = scenes::load("thesis").unwrap();
+        let mut w = World::new(&scene).unwrap();
+        let mut enc = FrameEncoder::default();
+        enc.publish(&w, context(0));
+        w.step();
+        enc.record(&w);
+        enc.force_full();
+        // A reset while paused: the new world's frames come before any step records events.
+        let w = World::new(&scene).unwrap();
+        assert!(enc.publish(&w, context(1)).resync);
+        assert!(enc.publish(&w, context(2)).empty);
+    }
+
+    #[test]
     fn a_still_world_sends_nothing_between_heartbeats() {
         let (_, scene) = scenes::load("pour").unwrap();
         let mut w = World::new(&scene).unwrap();
