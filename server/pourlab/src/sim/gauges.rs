@@ -76,3 +76,35 @@ impl StepGauges {
         };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_are_measuring_for_the_first_second_then_come_with_a_heartbeat() {
+        let start = Instant::now();
+        let metrics = Metrics::default();
+        let mut g = StepGauges::starting(start);
+        for _ in 0..3 {
+            g.add_step(1000);
+        }
+        g.add_tick();
+        g.add_tick();
+        g.update(start + Duration::from_millis(500), &metrics);
+        assert_eq!(g.rates(), ServerRates::default(), "measuring");
+        assert!(!g.take_heartbeat());
+        g.update(start + Duration::from_secs(2), &metrics);
+        assert_eq!(
+            g.rates(),
+            ServerRates {
+                steps_per_second: Some(1.5),
+                frames_per_second: Some(1.0),
+            }
+        );
+        assert!(g.take_heartbeat());
+        assert!(!g.take_heartbeat(), "once a second");
+        g.update(start + Duration::from_secs(3), &metrics);
+        assert_eq!(g.rates().steps_per_second, Some(0.0), "no steps: paused");
+    }
+}
