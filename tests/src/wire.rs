@@ -90,6 +90,7 @@ pub struct Frame {
     /// initial, emitted, in containers, in flight, spilled, drift (mL): the latest heartbeat's.
     pub ledger: [f64; 6],
     /// This frame's heartbeat rates (steps/s, frames/s; NaN while the server measures).
+    /// `time` is the latest clock section's plus the steps since, times the hello's dt.
     pub rates: Option<[f64; 2]>,
     pub containers: Vec<ContainerRecord>,
     pub emissions: Vec<Emission>,
@@ -132,12 +133,6 @@ impl<'a> Reader<'a> {
     }
     fn u16(&mut self) -> Result<u16, String> {
         Ok(u16::from_le_bytes(self.take()?))
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take()?))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take()?))
     }
     fn f32(&mut self) -> Result<f32, String> {
         Ok(f32::from_le_bytes(self.take()?))
@@ -189,6 +184,9 @@ pub struct Viewer {
     pub ledger: [f64; 6],
     pub particles: Particles,
     pub frames: u64,
+    /// The hello's step length, and the latest clock section's (step, time).
+    dt: f64,
+    clock: (u64, f64),
 }
 
 impl Viewer {
@@ -229,6 +227,8 @@ impl Viewer {
             .unwrap_or_default();
         self.particles = Particles::default();
         self.frames = 0;
+        self.dt = hello["dt"].as_f64().unwrap_or(0.0);
+        self.clock = (0, 0.0);
     }
 
     /// Decodes and applies one binary frame (nothing is applied when it does not decode).
@@ -239,13 +239,13 @@ impl Viewer {
         if (version, kind) != (PROTOCOL, 1) {
             return Err(format!("version {version}, kind {kind}"));
         }
-        let flags = u32::from(r.u16()?);
-        let sections = r.u32()?;
-        let time = r.f64()?;
-        let step = r.u64()?;
+        let flags = r.varint()? as u32;
+        let sections = r.varint()? as u32;
+        let step = r.varint()?;
+        let mut clock = self.clock;
         let mut frame = Frame {
             flags,
-            time,
+            time: 0.0,
             step,
             sections,
             updated: Vec::new(),
@@ -270,6 +270,7 @@ impl Viewer {
                     }
                 }
                 3 => frame.rates = Some([s.f64()?, s.f64()?]),
+                4 => clock = (step, s.f64()?),
                 // A section this decoder does not know: skipped by its length.
                 _ => continue,
             }
@@ -285,6 +286,8 @@ impl Viewer {
         }
         self.containers = containers;
         self.ledger = frame.ledger;
+        self.clock = clock;
+        frame.time = clock.1 + (step as f64 - clock.0 as f64) * self.dt;
         self.particles.apply(&frame);
         self.frames += 1;
         frame.containers = self.containers.clone();

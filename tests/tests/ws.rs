@@ -403,7 +403,8 @@ fn still_cup_scene(dir: &TempDir) -> String {
     path.to_string_lossy().into_owned()
 }
 
-const SECTION_LEDGER_AND_RATES: u32 = 4 | 8;
+/// The heartbeat's sections: ledger, rates and clock.
+const SECTION_LEDGER_AND_RATES: u32 = 4 | 8 | 16;
 
 #[tokio::test]
 async fn a_still_scene_sends_only_heartbeats_after_the_full_state() {

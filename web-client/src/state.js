@@ -17,7 +17,9 @@ const SECTION_CONTAINERS = 1;
 const SECTION_EVENTS = 2;
 const SECTION_LEDGER = 4;
 const SECTION_RATES = 8;
-const HEADER_LEN = 24;
+const SECTION_CLOCK = 16;
+/** The shortest header: version, kind and three one-byte varints. */
+const MIN_HEADER_LEN = 5;
 const CONTAINER_POSE = 1;
 const CONTAINER_VOLUME = 2;
 const CONTAINER_MAX_VOLUME = 4;
@@ -129,6 +131,10 @@ export function createState() {
     frames: 0,
     time: 0,
     step: 0,
+    // The hello's step length and the latest clock section's step and time.
+    dt: 0,
+    clockStep: 0,
+    clockTime: 0,
     flags: 0,
     ledger: new Float64Array(6),
     // Wall-clock (performance.now(), ms) arrival of the latest frame and of the one before.
@@ -174,6 +180,9 @@ export function applyHello(state, hello) {
   state.gravity[1] = g[1];
   state.gravity[2] = g[2];
   state.groundY = hello.ground_y ?? 0;
+  state.dt = Number.isFinite(hello.dt) ? hello.dt : 0;
+  state.clockStep = 0;
+  state.clockTime = 0;
   state.frames = 0;
   state.helloWall = performance.now();
   state.streamRate = NaN;
@@ -252,7 +261,7 @@ class Reader {
  */
 export function applyFrame(state, buffer, now) {
   const bytes = buffer.byteLength;
-  if (bytes < HEADER_LEN || !state.hello) {
+  if (bytes < MIN_HEADER_LEN || !state.hello) {
     state.badFrames++;
     return false;
   }
@@ -275,15 +284,17 @@ export function applyFrame(state, buffer, now) {
 
 /** Reads the whole frame; writes `state` only when `apply` (after a dry run that did not throw). */
 function walk(state, dv, bytes, apply, now) {
-  const flags = dv.getUint16(2, true);
-  const sections = dv.getUint32(4, true);
-  const r = new Reader(dv, HEADER_LEN, bytes);
+  const r = new Reader(dv, 2, bytes);
+  const flags = r.varint();
+  const sections = r.varint();
+  const step = r.varint();
   if (apply) {
     const first = state.frames === 0;
     state.prevFrameWall = first ? now : state.frameWall;
     state.frameWall = now;
-    state.time = dv.getFloat64(8, true);
-    state.step = dv.getUint32(16, true) + dv.getUint32(20, true) * 4294967296;
+    state.step = step;
+    // Between clock sections the time is counted in steps (docs/wire.md).
+    state.time = state.clockTime + (step - state.clockStep) * state.dt;
     state.flags = flags;
     if (flags & FLAG_RESYNC) state.particles.clear();
     // A pose held from one frame to the next interpolates to itself.
@@ -299,7 +310,11 @@ function walk(state, dv, bytes, apply, now) {
     if (mask === SECTION_CONTAINERS) readContainers(state, r, end, apply);
     else if (mask === SECTION_EVENTS) readEvents(state, r, end, apply);
     else if (mask === SECTION_LEDGER && apply) for (let i = 0; i < 6; i++) state.ledger[i] = r.f64();
-    else if (mask === SECTION_RATES && apply) {
+    else if (mask === SECTION_CLOCK && apply) {
+      state.clockTime = r.f64();
+      state.clockStep = step;
+      state.time = state.clockTime;
+    } else if (mask === SECTION_RATES && apply) {
       const steps = r.f64();
       const frames = r.f64();
       state.serverRates = { stepsPerSecond: Number.isNaN(steps) ? null : steps, framesPerSecond: Number.isNaN(frames) ? null : frames };

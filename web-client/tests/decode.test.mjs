@@ -19,6 +19,7 @@ const HELLO = {
   protocol: PROTOCOL,
   gravity: [0, -9.81, 0],
   ground_y: 0,
+  dt: 0.001,
   containers: [{ index: 0, id: 'cup', movable: true, capacity_ml: 500, mesh: CUBE }],
   sources: [{ index: 0, id: 'tap', position: [0.15, 0.45, 0], velocity: [0, -0.3, 0], rate_ml_per_s: 60, on: true }],
 };
@@ -139,24 +140,24 @@ function endGroup(out, { container = null, ids }) {
   for (const id of sorted) out.varint(id - prev - 1), (prev = id);
 }
 
-/** One frame: containers [[index, record]], emission groups, end groups, ledger, rates. */
+/**
+ * One frame: containers [[index, record]], emission groups, end groups, ledger, rates, and the
+ * clock (`t`, or null for none: the viewer counts steps).
+ */
 function frame({ t = 1, step = 1000, flags = 0, containers = null, emissions = [], ends = [], ledger = null, rates = null, unknownSection = false, hello = HELLO }) {
   const out = new Out();
   out.u8(PROTOCOL);
   out.u8(1);
-  out.u16(flags);
+  out.varint(flags);
   let sections = 0;
   if (containers) sections |= 1;
   if (emissions.length || ends.length) sections |= 2;
   if (ledger) sections |= 4;
   if (rates) sections |= 8;
+  if (t !== null) sections |= 16;
   if (unknownSection) sections |= 1 << 9;
-  for (let i = 0; i < 4; i++) out.u8((sections >>> (8 * i)) & 255);
-  out.f64(t);
-  out.f64(0);
-  const head = new DataView(new ArrayBuffer(8));
-  head.setBigUint64(0, BigInt(step), true);
-  out.b.splice(16, 8, ...new Uint8Array(head.buffer));
+  out.varint(sections);
+  out.varint(step);
   if (containers) {
     const s = new Out();
     s.varint(containers.length);
@@ -178,6 +179,11 @@ function frame({ t = 1, step = 1000, flags = 0, containers = null, emissions = [
   if (rates) {
     const s = new Out();
     rates.forEach((v) => s.f64(v));
+    out.part(s);
+  }
+  if (t !== null) {
+    const s = new Out();
+    s.f64(t);
     out.part(s);
   }
   if (unknownSection) {
@@ -249,10 +255,12 @@ test('a delta changes only what it carries', () => {
   assert.equal(c.max_volume_ml, 480, 'kept');
   assert.equal(c.holder, 2, 'kept');
   assert.ok(close(c.surface[1], 0.25), 'cut again at the new level');
-  assert.ok(applyFrame(s, frame({ t: 3, ledger: [1, 2, 3, 4, 5, 6] }), 32), 'a heartbeat alone');
+  assert.ok(applyFrame(s, frame({ t: 3, step: 3000, ledger: [1, 2, 3, 4, 5, 6] }), 32), 'a heartbeat alone');
   assert.equal(s.time, 3);
   assert.equal(c.volume_ml, 50);
   assert.equal(s.ledger[5], 6);
+  assert.ok(applyFrame(s, frame({ t: null, step: 3250, containers: [[0, { vol: 51 }]] }), 48));
+  assert.ok(close(s.time, 3.25, 1e-12), 'counted in steps from the clock');
 });
 
 test('an emission and its end in one frame leave nothing; resync drops the old particles', () => {

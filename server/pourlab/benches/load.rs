@@ -161,9 +161,8 @@ async fn observe(url: String, kind: Reader, start: Instant, from: Instant, until
             break;
         };
         let Message::Binary(b) = m else { continue };
-        // Protocol 3: the step is at bytes 16..24 of every frame's header.
         if Instant::now() >= from {
-            let step = u64::from_le_bytes(b[16..24].try_into().unwrap());
+            let step = header_step(&b);
             seen.frames += 1;
             seen.bytes += b.len() as u64;
             seen.arrivals.push((step, start.elapsed().as_secs_f64()));
@@ -173,6 +172,25 @@ async fn observe(url: String, kind: Reader, start: Instant, from: Instant, until
         }
     }
     seen
+}
+
+/// A protocol 3 frame's step: the third varint after version and kind (docs/wire.md).
+fn header_step(b: &[u8]) -> u64 {
+    let mut at = 2;
+    let mut varint = || {
+        let (mut v, mut shift) = (0u64, 0);
+        loop {
+            let byte = b[at];
+            at += 1;
+            v |= u64::from(byte & 0x7f) << shift;
+            if byte < 0x80 {
+                return v;
+            }
+            shift += 7;
+        }
+    };
+    let (_flags, _sections) = (varint(), varint());
+    varint()
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

@@ -248,7 +248,7 @@ pub(super) fn message(
     heartbeat: bool,
 ) -> Bytes {
     let event_len: usize = events.map_or(0, |(_, e)| e.iter().map(|b| b.len()).sum());
-    let mut out = BytesMut::with_capacity(HEADER_LEN + 96 + event_len);
+    let mut out = BytesMut::with_capacity(MAX_HEADER_LEN + 128 + event_len);
     let mut sections = 0;
     if containers.is_some() {
         sections |= SECTION_CONTAINERS;
@@ -257,14 +257,16 @@ pub(super) fn message(
         sections |= SECTION_EVENTS;
     }
     if heartbeat {
-        sections |= SECTION_LEDGER | SECTION_RATES;
+        sections |= SECTION_LEDGER | SECTION_RATES | SECTION_CLOCK;
     }
     out.put_u8(PROTOCOL);
     out.put_u8(KIND_FRAME);
-    out.put_u16_le(flags | if state.paused { FLAG_PAUSED } else { 0 });
-    out.put_u32_le(sections);
-    out.put_f64_le(state.time);
-    out.put_u64_le(state.step);
+    put_varint(
+        &mut out,
+        u64::from(flags | if state.paused { FLAG_PAUSED } else { 0 }),
+    );
+    put_varint(&mut out, u64::from(sections));
+    put_varint(&mut out, state.step);
     if let Some(write) = containers {
         write(&mut out);
     }
@@ -281,6 +283,8 @@ pub(super) fn message(
         put_varint(&mut out, 16);
         out.put_f64_le(state.rates.steps_per_second.unwrap_or(f64::NAN));
         out.put_f64_le(state.rates.frames_per_second.unwrap_or(f64::NAN));
+        put_varint(&mut out, 8);
+        out.put_f64_le(state.time);
     }
     out.freeze()
 }

@@ -31,8 +31,10 @@ pub const SECTION_CONTAINERS: u32 = 1;
 pub const SECTION_EVENTS: u32 = 2;
 pub const SECTION_LEDGER: u32 = 4;
 pub const SECTION_RATES: u32 = 8;
-/// Bytes before the first section.
-pub const HEADER_LEN: usize = 24;
+/// The simulated time at the header's step (between two, the viewer counts steps × dt).
+pub const SECTION_CLOCK: u32 = 16;
+/// The most bytes before the first section: version, kind, and three varints.
+pub const MAX_HEADER_LEN: usize = 2 + 3 + 5 + 10;
 /// A container record's field bits, in the order its fields follow.
 pub const CONTAINER_POSE: u64 = 1;
 pub const CONTAINER_VOLUME: u64 = 2;
@@ -159,8 +161,10 @@ fn full_events(full: &Frame) -> (u32, &[u8]) {
 
 /// A message's sections as (bit, body), in order.
 pub fn sections(message: &[u8]) -> impl Iterator<Item = (u32, &[u8])> {
-    let present = u32::from_le_bytes(message[4..8].try_into().expect("4 bytes"));
-    let mut at = HEADER_LEN;
+    let mut at = 2;
+    let _flags = codec::read_varint(message, &mut at);
+    let present = codec::read_varint(message, &mut at) as u32;
+    let _step = codec::read_varint(message, &mut at);
     (0..32)
         .filter(move |bit| present & (1 << bit) != 0)
         .map(move |bit| {
@@ -275,6 +279,6 @@ mod tests {
         );
         assert!(!heartbeat.empty);
         let present: Vec<u32> = sections(&heartbeat.message).map(|(bit, _)| bit).collect();
-        assert_eq!(present, [SECTION_LEDGER, SECTION_RATES]);
+        assert_eq!(present, [SECTION_LEDGER, SECTION_RATES, SECTION_CLOCK]);
     }
 }
