@@ -52,7 +52,8 @@ pub fn read_varint(b: &[u8], at: &mut usize) -> u64 {
     }
 }
 
-pub fn read_signed(b: &[u8], at: &mut usize) -> i64 {
+#[cfg(test)]
+fn read_signed(b: &[u8], at: &mut usize) -> i64 {
     let z = read_varint(b, at);
     (z >> 1) as i64 ^ -((z & 1) as i64)
 }

@@ -90,15 +90,6 @@ pub struct Frame {
     pub state: Arc<FrameState>,
 }
 
-impl Frame {
-    pub fn step(&self) -> u64 {
-        self.state.step
-    }
-    pub fn time(&self) -> f64 {
-        self.state.time
-    }
-}
-
 /// Joins consecutive frames into one catch-up: the last frame's header, every field any of
 /// them changed at its latest value, everyone's events in order, and the heartbeat.
 /// `frames[0]` follows what the client has, or is a full state (then so is the catch-up).
