@@ -385,3 +385,26 @@ test('the particle store stays consistent under churn and grows as it fills', ()
     assert.equal(store.t0[s], live.get(id));
   }
 });
+
+/** A closed n-sided prism of radius 0.04 m and height 0.1 m (a cylinder at n segments). */
+function prism(n) {
+  const vertices = [];
+  for (let i = 0; i < n; i++) {
+    const a = (2 * Math.PI * i) / n;
+    vertices.push([0.04 * Math.cos(a), 0, 0.04 * Math.sin(a)], [0.04 * Math.cos(a), 0.1, 0.04 * Math.sin(a)]);
+  }
+  vertices.push([0, 0, 0], [0, 0.1, 0]);
+  const triangles = [];
+  for (let i = 0; i < n; i++) {
+    const [b0, t0, b1, t1] = [2 * i, 2 * i + 1, (2 * i + 2) % (2 * n), (2 * i + 3) % (2 * n)];
+    triangles.push([b0, b1, t1], [b0, t1, t0], [2 * n, b1, b0], [2 * n + 1, t0, t1]);
+  }
+  return { vertices, triangles, mouth: [] };
+}
+
+test('a 4,096-segment cup draws its whole surface (no 1,024-vertex limit)', () => {
+  const s = createState();
+  applyHello(s, { ...HELLO, containers: [{ ...HELLO.containers[0], mesh: prism(4096) }] });
+  assert.ok(applyFrame(s, frame({ flags: FLAG_RESYNC, containers: [[0, cup({ level: 0.05 })]] }), 0));
+  assert.equal(s.containers[0].surfaceCount, 4096);
+});
