@@ -558,6 +558,81 @@ async fn a_late_joiner_gets_a_full_state() {
     }
 }
 
+fn metric(body: &str, name: &str) -> u64 {
+    body.lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse::<f64>().ok())
+        .map_or(0, |v| v as u64)
+}
+
+/// A client that stops reading until the server's writer for it is stuck (its socket's
+/// buffers full), then reads on, gets a catch-up of its own (the frames it missed merged, or
+/// a full state once they are gone) and ends up where the world is.
+#[tokio::test]
+async fn a_client_that_fell_behind_catches_up() {
+    let server = Pourlab::start(&["--scene", "thesis"]);
+    // A fire hose onto the ground: big frames, so that the socket's buffers fill in seconds.
+    let r = server
+        .send(
+            "PUT",
+            "/api/sources/tap",
+            Some(r#"{"rate_ml_per_s": 5000}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204);
+    let r = server
+        .send(
+            "PUT",
+            "/api/containers/cup/pose",
+            Some(r#"{"position": [0.35, 0, 0]}"#),
+        )
+        .await;
+    assert_eq!(r.status, 204);
+    let mut ws = client::connect(&server.ws_url(None)).await;
+    hello(&mut ws).await;
+    let mut last = frame(&mut ws).await.unwrap().step;
+    // Not reading: the only client's writer is stuck once the bytes sent stop growing.
+    let mut sent = 0;
+    let waiting = Instant::now();
+    loop {
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let now = metric(
+            &server.get("/metrics").await.body,
+            "pourlab_bytes_out_total",
+        );
+        if now == sent {
+            break;
+        }
+        sent = now;
+        assert!(
+            waiting.elapsed() < Duration::from_secs(60),
+            "the socket never filled"
+        );
+    }
+    // Fell behind by more than the socket held: the next frames jump.
+    let before = server.get("/metrics").await.body;
+    let mut jumped = false;
+    let started = Instant::now();
+    while !jumped && started.elapsed() < Duration::from_secs(30) {
+        let f = frame(&mut ws).await.unwrap();
+        jumped = f.step > last + 200;
+        last = f.step;
+    }
+    assert!(jumped, "a catch-up skips the frames that could not be sent");
+    let after = server.get("/metrics").await.body;
+    let caught_up = [
+        "pourlab_frames_dropped_total",
+        "pourlab_frames_resync_total",
+    ]
+    .iter()
+    .map(|m| metric(&after, m) - metric(&before, m))
+    .sum::<u64>();
+    assert!(caught_up > 0, "a merged catch-up or a full state");
+    server.pause().await;
+    let state = server.state().await;
+    let last = read_to_paused(&mut ws, state["step"].as_u64().unwrap()).await;
+    assert_agrees(&ws.viewer, &last, &state);
+}
+
 #[tokio::test]
 async fn the_hello_says_why_the_world_was_built() {
     let server = Pourlab::start(&["--scene", "thesis"]);
