@@ -28,10 +28,12 @@ async fn connect_from(url: &str, local: &str, headers: &[(&str, &str)]) -> Socke
     let socket = TcpSocket::new_v4().unwrap();
     socket.bind(format!("{local}:0").parse().unwrap()).unwrap();
     let tcp = socket.connect(server).await.unwrap();
-    tokio_tungstenite::client_async(request, tokio_tungstenite::MaybeTlsStream::Plain(tcp))
-        .await
-        .unwrap()
-        .0
+    let stream =
+        tokio_tungstenite::client_async(request, tokio_tungstenite::MaybeTlsStream::Plain(tcp))
+            .await
+            .unwrap()
+            .0;
+    Socket::new(stream)
 }
 
 /// The close reason when the server refuses the seat.

@@ -46,11 +46,13 @@ async fn text_after_a_json_message_is_malformed() {
     let server = Pourlab::start(&[]);
     let mut ws = client::connect(&server.ws_url(server.token.as_deref())).await;
     hello(&mut ws).await;
-    ws.send(Message::Text(
-        r#"{"type": "grab", "container": "cup"} {"type": "release", "container": "cup"}"#.into(),
-    ))
-    .await
-    .unwrap();
+    ws.stream
+        .send(Message::Text(
+            r#"{"type": "grab", "container": "cup"} {"type": "release", "container": "cup"}"#
+                .into(),
+        ))
+        .await
+        .unwrap();
     // Frames keep coming: a server that took the grab would never answer in text.
     let reply = tokio::time::timeout(Duration::from_secs(10), text(&mut ws))
         .await
@@ -126,7 +128,7 @@ async fn a_message_of_any_size_over_the_limit_gets_close_1009() {
         hello(&mut ws).await;
         let message = json!({"type": "grab", "container": "x".repeat(size)});
         // A server that stops reading must not hang the test: the close is what counts.
-        let sending = ws.send(Message::Text(message.to_string().into()));
+        let sending = ws.stream.send(Message::Text(message.to_string().into()));
         let _ = tokio::time::timeout(Duration::from_secs(10), sending).await;
         let (code, reason) = closed(&mut ws).await;
         assert_eq!(code, 1009, "{size} bytes: {reason}");

@@ -10,8 +10,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::auth::random_token;
 use crate::config::{Config, Limits};
-use crate::scene_json::DEFAULT_MAX_SCENE_FACES;
 use crate::guard::LOOPBACK_HOSTS;
+use crate::scene_json::DEFAULT_MAX_SCENE_FACES;
 use crate::tracker::smooth::DEFAULT_TAU_S;
 use crate::tracker::{Binding, TrackerConfig, check_bindings};
 use crate::{record, scenes};

@@ -18,7 +18,7 @@ use crate::path::{MAX_KEYFRAMES, Path};
 use crate::record::{Input, PoseRec};
 use crate::scene_json::SceneJson;
 use crate::tracker::smooth::Smoother;
-use crate::wire::HelloBody;
+use crate::wire::{HelloBody, ResetBy, WorldOrigin, WorldReset};
 
 impl Sim {
     /// Applies `input` and records it; refused without effect (and unrecorded) on error.
@@ -33,7 +33,7 @@ impl Sim {
                 let world = scene
                     .build_world_cancellable(&self.stopping)
                     .map_err(|e| SimError::Invalid(e.to_string()))?;
-                self.apply_scene(world, Arc::new(scene.as_ref().clone()));
+                self.apply_scene(world, Arc::new(scene.as_ref().clone()), ResetBy::Replay);
                 return Ok(());
             }
             Input::Pose {
@@ -140,25 +140,27 @@ impl Sim {
         }
     }
 
-    /// A new world and the scene it came from: every control ends, clients get a new hello.
-    pub fn apply_scene(&mut self, world: World, scene: Arc<SceneJson>) {
+    /// A new world and the scene it came from: every control ends, clients get a new hello
+    /// that says who replaced it and whether it was the same scene again (a reset).
+    pub fn apply_scene(&mut self, world: World, scene: Arc<SceneJson>, by: ResetBy) {
         self.record(self.stamp(), Input::Scene(Box::new(scene.as_ref().clone())));
+        let origin = WorldOrigin {
+            boot_id: self.scene_tx.borrow().hello.boot_id.clone(),
+            reset: WorldReset::replacing(&self.scene, &scene, by),
+        };
         let count = world.containers().len();
         self.world = world;
         self.scene = scene;
         self.generation += 1;
         self.controls = vec![Control::Free; count];
         self.encoder.force_full();
-        let info = SceneInfo {
-            generation: self.generation,
-            hello: HelloBody::new(
-                &self.world,
-                self.scene.clone(),
-                self.config.rate,
-                self.config.stream_rate,
-            ),
-            scene: self.scene.clone(),
-        };
+        let hello = HelloBody::new(
+            &self.world,
+            self.scene.clone(),
+            origin,
+            (self.config.rate, self.config.stream_rate),
+        );
+        let info = SceneInfo::new(self.generation, self.scene.clone(), hello);
         self.scene_tx.send_replace(Arc::new(info));
         tracing::info!(
             generation = self.generation,

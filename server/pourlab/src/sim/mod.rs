@@ -51,7 +51,7 @@ use tokio::sync::watch;
 use crate::metrics::Metrics;
 use crate::record::{Input, MODEL_VERSION};
 use crate::scene_json::SceneJson;
-use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER};
+use crate::wire::{FrameContext, FrameEncoder, HelloBody, NO_HOLDER, ServerRates, WorldOrigin};
 use builds::Builds;
 use control::Control;
 use gauges::StepGauges;
@@ -118,14 +118,21 @@ pub fn start(
             seq: 0,
             generation: FIRST_GENERATION,
             with_full: true,
+            heartbeat: true,
+            rates: ServerRates::default(),
         },
     );
     let (frames_tx, frames) = watch::channel(Arc::new(first));
-    let info = SceneInfo {
-        generation: FIRST_GENERATION,
-        hello: HelloBody::new(&world, scene.clone(), config.rate, config.stream_rate),
-        scene: scene.clone(),
-    };
+    let info = SceneInfo::new(
+        FIRST_GENERATION,
+        scene.clone(),
+        HelloBody::new(
+            &world,
+            scene.clone(),
+            WorldOrigin::at_start(),
+            (config.rate, config.stream_rate),
+        ),
+    );
     let (scene_tx, scene_rx) = watch::channel(Arc::new(info));
     let log = Arc::new(Mutex::new(VecDeque::with_capacity(FRAME_LOG)));
     let want_full = Arc::new(AtomicBool::new(false));
