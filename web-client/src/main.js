@@ -1,12 +1,17 @@
-// Pourlab viewer: wires the socket, the scene, the mouse and the panel together.
-// The socket writes `state`; the animation loop reads it (see state.js).
+// Pourlab viewer: wires the socket, the scene, the pointer and keys, and the page's panel,
+// projector view, share dialog and reset notice together. The socket writes `state`; the
+// animation loop reads it (see state.js).
 
 import './style.css';
 import { createState, FLAG_PAUSED, ledgerObject, NO_GROUP, NO_HOLDER } from './state.js';
 import { Connection } from './connection.js';
 import { View } from './view/view.js';
 import { Interaction } from './interaction.js';
+import { bindKeys } from './keyboard.js';
 import { Panel } from './panel.js';
+import { Presenter } from './presenter.js';
+import { ResetNotice } from './reset-notice.js';
+import { ShareDialog } from './share.js';
 import { Api } from './api.js';
 
 const params = new URLSearchParams(location.search);
@@ -16,6 +21,8 @@ const state = createState();
 const canvas = document.getElementById('view');
 const view = new View({ canvas, state, panel: document.getElementById('panel') });
 const api = new Api(token);
+const presenter = new Presenter(document.getElementById('presenter'));
+const notice = new ResetNotice(document.getElementById('notice'));
 
 let panel = null;
 let interaction = null;
@@ -25,6 +32,8 @@ const connection = new Connection(state, {
     if (interaction) interaction.finish(false);
     view.build(hello);
     panel.onHello(hello);
+    presenter.onHello(state);
+    notice.onHello(state);
   },
   onMessage(msg) {
     if (msg.type === 'error') {
@@ -36,6 +45,7 @@ const connection = new Connection(state, {
 });
 // Pointer listeners before OrbitControls' own, so a grab switches the controls off first.
 interaction = new Interaction(canvas, view, state, connection, { onStatus: (t) => panel && panel.status(t) });
+bindKeys(interaction);
 view.createControls();
 panel = new Panel(document.getElementById('panel'), document.getElementById('banner'), document.getElementById('help'), {
   state,
@@ -43,7 +53,11 @@ panel = new Panel(document.getElementById('panel'), document.getElementById('ban
   api,
   connection,
   interaction,
+  share: new ShareDialog(),
+  presenter,
+  notice,
 });
+if (params.has('presenter')) presenter.show(true);
 
 let lastPanel = 0;
 let lastSync = 0;
@@ -53,6 +67,7 @@ function loop(now) {
   if (now - lastPanel > 200) {
     lastPanel = now;
     panel.refresh(now);
+    presenter.refresh(state);
   }
   if (now - lastSync > 2000) {
     lastSync = now;
@@ -87,6 +102,11 @@ function snapshot() {
     posesSent: interaction.posesSent,
     messagesSent: connection.sent,
     holding: hold ? hold.id : null,
+    holdInput: hold ? hold.input : null,
+    presenter: presenter.shown,
+    panel: panel.readouts(),
+    // The camera's view direction (world), for the tests' "pours sideways across the view".
+    camera: { forward: Array.from(view.camera.matrixWorld.elements.slice(8, 11), (v) => -v) },
     lastError: state.lastError,
     ledger: ledgerObject(state),
     sources: state.sources.map((s) => ({ id: s.id, position: s.position })),

@@ -276,3 +276,64 @@ export function pixel(img, x, y) {
 }
 
 export const center = (box) => ({ x: box.x + box.width / 2, y: box.y + box.height / 2 });
+
+// --- phones, touch and pose arithmetic (the page-*.test.mjs files) ----------------------------
+
+export const PHONE = { width: 390, height: 844 };
+
+/** A page on the viewer as a phone shows it: 390×844, touch, a coarse pointer. */
+export async function openPhone(browser, base, { token, query = '' } = {}) {
+  const context = await browser.newContext({ viewport: PHONE, hasTouch: true, isMobile: true, deviceScaleFactor: 1 });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  const q = [token ? `token=${token}` : '', query].filter(Boolean).join('&');
+  await page.goto(q ? `${base}/?${q}` : `${base}/`);
+  return { page, errors, close: () => context.close() };
+}
+
+/**
+ * Touch input through the DevTools protocol (`Input.dispatchTouchEvent`), which Chromium turns
+ * into touch pointer events. `fingers` holds the points that are down, by id.
+ */
+export async function touchscreen(page) {
+  const cdp = await page.context().newCDPSession(page);
+  const fingers = new Map();
+  const points = () => [...fingers.entries()].map(([id, p]) => ({ id, x: p.x, y: p.y, radiusX: 4, radiusY: 4, force: 1 }));
+  return {
+    async down(id, x, y) {
+      fingers.set(id, { x, y });
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: points() });
+    },
+    async move(id, x, y) {
+      fingers.set(id, { x, y });
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchMove', touchPoints: points() });
+    },
+    async up(id) {
+      fingers.delete(id);
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: points() });
+    },
+  };
+}
+
+/** The world's up (0, 1, 0) turned by quaternion [x, y, z, w]. */
+export function upOf([x, y, z, w]) {
+  return [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)];
+}
+
+/** The angle (degrees) between a pose's up and the world's up. */
+export function tiltDeg(q) {
+  return (Math.acos(Math.max(-1, Math.min(1, upOf(q)[1]))) * 180) / Math.PI;
+}
+
+/**
+ * The camera's horizontal axes from the page's snapshot: `forward` (the view direction on the
+ * ground) and `right`; a glass that pours sideways across the view has its up along `right`.
+ */
+export function cameraAxes(snap) {
+  const [fx, , fz] = snap.camera.forward;
+  const n = Math.hypot(fx, fz);
+  return { forward: [fx / n, 0, fz / n], right: [-fz / n, 0, fx / n] };
+}
+
+export const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
