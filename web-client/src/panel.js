@@ -238,13 +238,13 @@ export class Panel {
     if (!list || !list.length) return; // no list from the server: no choice offered
     const select = el('select', { 'aria-label': 'scene' });
     for (const s of list) select.append(el('option', { value: s.name, title: s.about || '' }, s.name));
-    // The chooser shows the scene that runs; a scene that is none of the built-in ones (a PUT
-    // of its own) shows as such rather than as the first in the list.
+    // The chooser shows the scene that runs (the hello's `scene_name`); one that is none of the
+    // built-in ones (`custom`: a PUT of its own) shows as such, not as the first in the list.
     const running = this.loadedScene;
     if (list.some((s) => s.name === running)) {
       select.value = running;
     } else {
-      select.prepend(el('option', { value: '', disabled: '' }, running ? `${running} (not built in)` : 'a scene of its own'));
+      select.prepend(el('option', { value: '', disabled: '' }, running && running !== 'custom' ? `${running} (not built in)` : 'a scene of its own'));
       select.value = '';
     }
     const go = el('button', {

@@ -1,7 +1,9 @@
 // Says so when the world this page shows was started afresh by something it did not do: the
-// server restarted (a new boot id in the hello), or another controller loaded a scene or reset
-// the world (a hello that gives `scene` or `reset` as its reason while this page asked for
-// neither). The page's own Reset and Load arm `expect` for a few seconds, so they pass silently.
+// server restarted (a new boot id in the hello, docs/wire.md), or another controller loaded a
+// scene or reset the world (a new hello on the same connection that gives `scene` or `reset` as
+// its reason while this page asked for neither; a hello after a reconnect to the same server
+// tells where its world came from, not that it just changed, so it says nothing). The page's
+// own Reset and Load arm `expect` for a few seconds, so they pass silently.
 
 import { setText } from './dom.js';
 
@@ -18,6 +20,8 @@ export class ResetNotice {
     root.querySelector('button').addEventListener('click', () => this.hide());
     this.bootId = null;
     this.hellos = 0;
+    /** `state.attempts` (connections opened) at the last hello. */
+    this.attempts = 0;
     this.expectUntil = 0;
     this.timer = 0;
   }
@@ -30,6 +34,8 @@ export class ResetNotice {
   /** Each hello: compares it with the last one this page saw. */
   onHello(state) {
     const first = this.hellos++ === 0;
+    const reconnected = state.attempts !== this.attempts;
+    this.attempts = state.attempts;
     const boot = typeof state.bootId === 'string' && state.bootId ? state.bootId : null;
     const restarted = !!(boot && this.bootId && boot !== this.bootId);
     if (boot) this.bootId = boot;
@@ -38,6 +44,7 @@ export class ResetNotice {
       this.show('The server restarted: the world started again from its scene.');
       return;
     }
+    if (reconnected) return;
     const own = performance.now() < this.expectUntil;
     if (own) {
       this.expectUntil = 0;
