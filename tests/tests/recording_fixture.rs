@@ -1,6 +1,7 @@
-//! A recording kept as a fixture: a scripted session (a controller's grab and drag over the
-//! WebSocket, API poses, a path, a tap switched, a scene change) recorded once, and the digest
-//! of the world its replay ends in. A change that keeps the model's behaviour replays it to the
+//! A recording kept as a fixture: a scripted session (a controller's grab, drag and tilt over
+//! the WebSocket and its release, which settles the cup upright; API poses, a path, a tap
+//! switched, a scene change) recorded once, and the digest of the world its replay ends in. A
+//! change that keeps the model's behaviour replays it to the
 //! same digest; one that changes behaviour bumps the model version and regenerates both:
 //!
 //! `POURLAB_REGENERATE_FIXTURE=1 cargo test -p pourlab-e2e --test recording_fixture`
@@ -101,12 +102,15 @@ async fn record_session(recording: &std::path::Path) {
     let mut socket = client::connect(&server.ws_url(server.token.as_deref())).await;
     client::hello(&mut socket).await;
     client::send(&mut socket, json!({"type": "grab", "container": "cup"})).await;
+    // Dragged and tilted a little more with each pose (6° about z), so that the release
+    // finds it tilted by 30° and it settles upright.
     for k in 1..=5 {
         let x = 0.02 * f64::from(k);
+        let half = (3.0 * f64::from(k)).to_radians();
         client::send(
             &mut socket,
             json!({"type": "pose", "container": "cup", "position": [x, 0.15, 0.0],
-                   "orientation": [0.0, 0.0, 0.0, 1.0]}),
+                   "orientation": [0.0, 0.0, half.sin(), half.cos()]}),
         )
         .await;
         applied(&mut socket).await;

@@ -28,7 +28,7 @@ use crate::scene_json::SceneJson;
 /// The version of the model's behaviour, written in every recording's `start` line. Bump it
 /// when the world's behaviour changes for the same inputs; regenerate tests/fixtures with
 /// `POURLAB_REGENERATE_FIXTURE=1` and say why, in a new line of `MODEL_CHANGES`.
-pub const MODEL_VERSION: u32 = 2;
+pub const MODEL_VERSION: u32 = 3;
 
 /// What each model version changed, oldest first: a replay of another version prints the
 /// changes between the two.
@@ -46,6 +46,11 @@ pub const MODEL_CHANGES: &[(u32, &str)] = &[
          container; a dipped container fills to the outside level under its trapped air; a \
          path on a face's plane counts as outside; the level budget is relative to the \
          container; the thesis scene pours by the instant law",
+    ),
+    (
+        3,
+        "a container let go of tilted (a release, or a grab that lapsed) settles upright at \
+         180°/s along a path, where it was let go of and keeping its heading (issue 15)",
     ),
 ];
 

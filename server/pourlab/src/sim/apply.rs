@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use liquid::World;
 
-use super::control::{Control, Follow, Hold, usable_target};
+use super::control::{self, Control, Follow, Hold, usable_target};
 use super::glide::Glide;
 use super::handle::SceneInfo;
 use super::input::SimError;
@@ -104,8 +104,9 @@ impl Sim {
                 let Control::Held(hold) = self.controls[i] else {
                     return Err(SimError::NotHeld(container.clone()));
                 };
-                // It still reaches the holder's last pose.
-                self.controls[i] = Control::Placed(hold.glide);
+                // It still reaches the holder's last pose, and settles upright from there.
+                let current = self.world.containers()[i].pose();
+                self.controls[i] = control::released(hold, self.world.time(), current);
             }
             Input::Tracker {
                 container,

@@ -2,11 +2,12 @@
 //! a time by construction (a keyframe path, a controller's grab, a placed pose's glide, or a
 //! tracker station). Owns
 //! the rules of control: what each control sets before a step, when a grab or a tracker
-//! lapses (wall time), and which inputs a control refuses. Knows no world and no thread:
-//! `apply` changes controls, `clock` runs them.
+//! lapses (wall time), what a released container does (it settles upright), and which inputs
+//! a control refuses. Knows no world and no thread: `apply` changes controls, `clock` runs them.
 
 use std::time::{Duration, Instant};
 
+use glam::{DQuat, DVec3};
 use liquid::Pose;
 
 use super::glide::Glide;
@@ -21,6 +22,13 @@ pub const GRAB_TIMEOUT: Duration = Duration::from_secs(5);
 /// that streams nothing for the station is not moving it. Recorded as `tracker_lost`, so a
 /// replay lets go at the same step.
 pub const TRACKER_SILENCE: Duration = Duration::from_millis(500);
+
+/// A released container turns back upright at this rate (degrees of tilt per simulated second):
+/// a glass put down mid-pour stands up again in about half a second, slowly enough that the
+/// turn hands its liquid no more speed than a hand would.
+pub const SETTLE_DEG_PER_S: f64 = 180.0;
+/// A release tilted less than this (degrees) leaves the container as it is: it is upright.
+pub const SETTLE_MIN_DEG: f64 = 0.5;
 
 /// What moves one container.
 #[derive(Clone)]
@@ -190,6 +198,43 @@ impl Control {
     }
 }
 
+/// What a container does when its holder lets go (a `release`, or a grab that lapsed) at
+/// simulated time `now`, standing at `current`: it reaches the holder's last pose and turns
+/// upright about its own origin, keeping its heading, along a path of `SETTLE_DEG_PER_S`. A
+/// container released upright just reaches the last pose. It stays where it was let go of
+/// otherwise (in the air too): the world has no collisions to set it down on a table or on
+/// another container, and lowering it through them would be worse than leaving it.
+pub(super) fn released(hold: Hold, now: f64, current: Pose) -> Control {
+    let last = hold.glide.target();
+    let upright = Pose::new(last.position, heading(last.orientation));
+    let tilt = tilt_deg(last.orientation);
+    if tilt < SETTLE_MIN_DEG {
+        return Control::Placed(hold.glide);
+    }
+    // Measured from where it is now, so the path's speed is the settling rate whatever part of
+    // the last pose's glide was still to go.
+    let seconds = tilt_deg(current.orientation).max(tilt) / SETTLE_DEG_PER_S;
+    Control::Path(Path::new(now, current, &[(seconds, upright)]))
+}
+
+/// The angle (degrees) between a pose's up and the world's up.
+fn tilt_deg(orientation: DQuat) -> f64 {
+    (orientation * DVec3::Y)
+        .angle_between(DVec3::Y)
+        .to_degrees()
+}
+
+/// The turn about the world's vertical within `orientation` (its twist about up), which an
+/// upright container keeps; identity for a container upside down, which has no heading.
+fn heading(orientation: DQuat) -> DQuat {
+    let twist = DQuat::from_xyzw(0.0, orientation.y, 0.0, orientation.w);
+    if twist.length_squared() < 1e-12 {
+        DQuat::IDENTITY
+    } else {
+        twist.normalize()
+    }
+}
+
 /// A pose the smoother and the world can take: finite, with a quaternion that normalises.
 pub(super) fn usable_target(p: &Pose) -> bool {
     p.position.is_finite() && p.orientation.is_finite() && p.orientation.length() > 1e-6
@@ -217,6 +262,60 @@ mod tests {
         assert_eq!(last, pose(0.1));
         assert!(matches!(control, Control::Free));
         assert!(control.advance(0.003).is_none());
+    }
+
+    fn hold_at(target: Pose) -> Hold {
+        let mut glide = Glide::at_rest(target);
+        glide.retarget(target, target, 0, 0.001, |_| false);
+        Hold {
+            slot: 0,
+            last_heard: Instant::now(),
+            glide,
+        }
+    }
+
+    #[test]
+    fn a_container_released_tilted_turns_upright_keeping_its_place_and_heading() {
+        let heading = DQuat::from_rotation_y(0.7);
+        let tilted = Pose::new(
+            DVec3::new(0.1, 0.3, -0.05),
+            DQuat::from_rotation_z(90f64.to_radians()) * heading,
+        );
+        let mut control = released(hold_at(tilted), 2.0, tilted);
+        assert_eq!(control.path_until(), Some(2.0 + 90.0 / SETTLE_DEG_PER_S));
+        let Some(Move::Path(halfway)) = control.advance(2.25) else {
+            panic!("a path")
+        };
+        assert!((tilt_deg(halfway.orientation) - 45.0).abs() < 1.0);
+        let Some(Move::Path(end)) = control.advance(2.5) else {
+            panic!("a path to the end")
+        };
+        assert!(matches!(control, Control::Free), "free once upright");
+        assert!(tilt_deg(end.orientation) < 1e-9, "upright");
+        assert!(
+            end.position.distance(tilted.position) < 1e-12,
+            "where it was let go of"
+        );
+        assert!(
+            end.orientation.angle_between(heading) < 1e-9,
+            "its heading kept"
+        );
+    }
+
+    #[test]
+    fn a_container_released_upright_stays_and_one_upside_down_turns_over() {
+        let upright = Pose::new(DVec3::new(0.0, 0.2, 0.0), DQuat::from_rotation_y(1.0));
+        assert!(matches!(
+            released(hold_at(upright), 0.0, upright),
+            Control::Placed(_)
+        ));
+        let upside_down = Pose::new(DVec3::ZERO, DQuat::from_rotation_x(std::f64::consts::PI));
+        let mut control = released(hold_at(upside_down), 0.0, upside_down);
+        assert_eq!(control.path_until(), Some(180.0 / SETTLE_DEG_PER_S));
+        let Some(Move::Path(end)) = control.advance(1.0) else {
+            panic!("a path")
+        };
+        assert!(tilt_deg(end.orientation) < 1e-9);
     }
 
     #[test]

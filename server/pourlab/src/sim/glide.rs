@@ -69,6 +69,11 @@ impl Glide {
         };
     }
 
+    /// The last pose it was sent: where it ends.
+    pub fn target(&self) -> Pose {
+        self.to
+    }
+
     /// The pose for the next step, `None` once the last pose is reached (the container stays).
     pub fn advance(&mut self) -> Option<Pose> {
         if self.taken >= self.steps {
