@@ -62,12 +62,12 @@ export class Panel {
     this.toggle = el('button', { type: 'button', class: 'sheet-toggle', 'aria-controls': 'sheet-body', onclick: () => this.setOpen(!this.isOpen) }, 'Panel');
     const shareButton = el('button', { type: 'button', class: 'share-button', onclick: () => this.share.open() }, 'Share');
     const projector = el('button', { type: 'button', class: 'presenter-button', onclick: () => this.presenter.show(true) }, 'Projector');
-    this.root.append(el('header', {}, el('h1', {}, 'Pourlab'), this.roleBadge, el('span', { class: 'grow' }), shareButton, this.toggle));
+    this.root.append(el('header', {}, el('h1', {}, 'Pourlab'), el('span', { class: 'grow' }), shareButton, this.toggle));
     this.body = el('div', { class: 'sheet-body', id: 'sheet-body' });
     this.root.append(this.body);
     const b = this.body;
     this.sceneText = el('span', { class: 'scene-name' }, '–');
-    b.append(el('div', { class: 'conn' }, this.dot, this.connText), el('div', { class: 'scene-line' }, 'scene ', this.sceneText));
+    b.append(el('div', { class: 'conn' }, this.dot, this.connText, this.roleBadge), el('div', { class: 'scene-line' }, 'scene ', this.sceneText));
     this.containerBox = el('section', { class: 'containers' });
     b.append(el('h2', {}, 'Containers'), this.containerBox);
 

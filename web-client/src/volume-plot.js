@@ -1,10 +1,15 @@
 // A container's volume over the last minute of simulated time, as a small uPlot chart in its
 // panel row. Sampled by the panel's refresh (a few times a second) whenever simulated time has
 // moved on, so a paused world draws a flat end, and a world that starts again (a reset, a new
-// scene) starts a new plot. Owns its samples; reads a container record, never writes it.
+// scene) starts a new plot. Owns its samples; reads a container record, never writes it. uPlot
+// loads after the page (its own chunk): samples taken before it arrives are drawn when it does.
 
-import uPlot from 'uplot';
-import 'uplot/dist/uPlot.min.css';
+/** uPlot, loaded once on first use. */
+let uPlotLoading = null;
+function loadUPlot() {
+  uPlotLoading ||= Promise.all([import('uplot'), import('uplot/dist/uPlot.min.css')]).then(([m]) => m.default);
+  return uPlotLoading;
+}
 
 /** Seconds of simulated time shown. */
 const WINDOW_S = 60;
@@ -17,8 +22,17 @@ export class VolumePlot {
     this.box = box;
     this.times = [];
     this.volumes = [];
-    const top = capacity > 0 ? capacity : 1;
-    this.chart = new uPlot(
+    this.top = capacity > 0 ? capacity : 1;
+    this.chart = null;
+    this.destroyed = false;
+    loadUPlot().then((UPlot) => {
+      if (!this.destroyed) this.chart = this.build(UPlot);
+    });
+  }
+
+  build(UPlot) {
+    const top = this.top;
+    return new UPlot(
       {
         width: this.width(),
         height: HEIGHT_PX,
@@ -31,8 +45,8 @@ export class VolumePlot {
         ],
         series: [{}, { stroke: LINE, width: 1.5, fill: 'rgba(47, 143, 224, 0.15)', points: { show: false } }],
       },
-      [[], []],
-      box,
+      [this.times, this.volumes],
+      this.box,
     );
   }
 
@@ -58,13 +72,13 @@ export class VolumePlot {
       this.times.splice(0, drop);
       this.volumes.splice(0, drop);
     }
-    this.chart.setData([this.times, this.volumes]);
+    if (this.chart) this.chart.setData([this.times, this.volumes]);
   }
 
   /** After the panel changed width (a sheet opened, a window resized). */
   resize() {
     const w = this.width();
-    if (w !== this.chart.width) this.chart.setSize({ width: w, height: HEIGHT_PX });
+    if (this.chart && w !== this.chart.width) this.chart.setSize({ width: w, height: HEIGHT_PX });
   }
 
   get points() {
@@ -76,6 +90,7 @@ export class VolumePlot {
   }
 
   destroy() {
-    this.chart.destroy();
+    this.destroyed = true;
+    if (this.chart) this.chart.destroy();
   }
 }

@@ -41,29 +41,35 @@ async function plotInk(page) {
 
 describe('readouts', () => {
   test("the cup's plot follows its volume as the tap fills it", async () => {
+    // Paused while the page starts, so that the plot starts at an empty cup.
+    await api(server.base, 'POST', '/api/sim/pause');
     await api(server.base, 'POST', '/api/sim/reset');
     await poll('the reset world (cup empty)', async () => (await containerState(server.base, CUP)).volume_ml < 1);
     const { page, errors } = await openViewer(browser, server.base);
     try {
       await waitDrawing(page);
-      const first = await poll('a few points on the plot', async () => {
+      const first = await poll('the first point on the plot', async () => {
         const p = plotOf(await snapshot(page), CUP);
-        return p.points >= 3 ? p : null;
+        return p.points >= 1 ? p : null;
       });
       const ink0 = await plotInk(page);
+      await api(server.base, 'POST', '/api/sim/resume');
       const later = await poll('the plot to show the cup 100 mL fuller', async () => {
         const p = plotOf(await snapshot(page), CUP);
         return p.last_ml > first.last_ml + 100 ? p : null;
       }, { timeout: 30000, interval: 200 });
       assert.ok(later.points > first.points, `more points: ${first.points} -> ${later.points}`);
+      // Paused, the plot's last point is the cup's volume as the server has it.
+      await api(server.base, 'POST', '/api/sim/pause');
       const cup = (await containerState(server.base, CUP)).volume_ml;
-      assert.ok(Math.abs(later.last_ml - cup) < 60, `the plot's last point (${later.last_ml}) is the cup's volume (${cup}) of a moment ago`);
+      await poll(`the plot's last point to be the cup's ${cup} mL`, async () => Math.abs(plotOf(await snapshot(page), CUP).last_ml - cup) < 1e-3);
       const ink1 = await plotInk(page);
       assert.ok(ink1 > ink0 + 50, `the drawn plot grew: ${ink0} -> ${ink1} blue pixels`);
       assert.match(await page.locator('.crow').first().innerText(), /\d+ \/ \d+ mL/, 'whole millilitres');
       await shot(page, 'page-plot');
       assert.deepEqual(errors, []);
     } finally {
+      await api(server.base, 'POST', '/api/sim/resume').catch(() => {});
       await page.close();
     }
   });
