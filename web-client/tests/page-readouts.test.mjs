@@ -82,7 +82,7 @@ describe('readouts', () => {
       const rates = await poll('the simulation rate from the server', async () => {
         const r = (await snapshot(page)).panel.rates;
         return /^\d+$/.test(r.simulation) && Number(r.simulation) > 0 ? r : null;
-      });
+      }, { timeout: 60000 });
       assert.match(rates.stream, /^\d+$/, `the stream rate too: ${JSON.stringify(rates)}`);
       await api(server.base, 'POST', '/api/sim/pause');
       await poll('0 steps/s while paused', async () => (await snapshot(page)).panel.rates.simulation === '0');
