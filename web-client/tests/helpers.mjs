@@ -132,11 +132,11 @@ export async function openViewer(browser, base, { token } = {}) {
 
 export const snapshot = (page) => page.evaluate(() => window.pourlab);
 
-export async function waitDrawing(page, minFrames = 10) {
+export async function waitDrawing(page, minFrames = 10, timeout = 30000) {
   return poll('the viewer to connect and draw frames', async () => {
     const s = await snapshot(page);
     return s && s.connected && s.frames >= minFrames && s.framesDrawn >= 3 ? s : null;
-  }, { timeout: 30000 });
+  }, { timeout });
 }
 
 export function artifactsDir() {
@@ -281,16 +281,29 @@ export const center = (box) => ({ x: box.x + box.width / 2, y: box.y + box.heigh
 
 export const PHONE = { width: 390, height: 844 };
 
-/** A page on the viewer as a phone shows it: 390×844, touch, a coarse pointer. */
-export async function openPhone(browser, base, { token, query = '' } = {}) {
-  const context = await browser.newContext({ viewport: PHONE, hasTouch: true, isMobile: true, deviceScaleFactor: 1 });
+/**
+ * How long the page-*.test.mjs files give a page to start and draw: on a shared machine
+ * SwiftShader's first frames can take tens of seconds (docs/viewer.md, "Bundle and start-up").
+ */
+export const START_MS = 90000;
+
+/**
+ * A page on the viewer in a context of its own (`viewport`, 1280×720 unless said; `phone`: 390×844 with touch
+ * and a coarse pointer), waited for until its scripts have run, not for every resource.
+ */
+export async function openPage(browser, base, { token, query = '', phone = false, viewport = { width: 1280, height: 720 } } = {}) {
+  const options = phone ? { viewport: PHONE, hasTouch: true, isMobile: true, deviceScaleFactor: 1 } : { viewport };
+  const context = await browser.newContext(options);
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   const q = [token ? `token=${token}` : '', query].filter(Boolean).join('&');
-  await page.goto(q ? `${base}/?${q}` : `${base}/`);
+  await page.goto(q ? `${base}/?${q}` : `${base}/`, { waitUntil: 'domcontentloaded', timeout: START_MS });
   return { page, errors, close: () => context.close() };
 }
+
+/** A page on the viewer as a phone shows it: 390×844, touch, a coarse pointer. */
+export const openPhone = (browser, base, options = {}) => openPage(browser, base, { ...options, phone: true });
 
 /**
  * Touch input through the DevTools protocol (`Input.dispatchTouchEvent`), which Chromium turns

@@ -15,7 +15,7 @@ import {
   freePort,
   launch,
   openPhone,
-  openViewer,
+  openPage, START_MS,
   poll,
   shot,
   snapshot,
@@ -59,7 +59,7 @@ describe('pouring without a mouse', () => {
     await resetWorld();
     const { page, errors, close } = await openPhone(browser, server.base, { token: TOKEN });
     try {
-      const s = await waitDrawing(page);
+      const s = await waitDrawing(page, 10, START_MS);
       assert.equal(s.role, 'controller');
       await fillCup(120);
       const full = (await containerState(server.base, CUP)).volume_ml;
@@ -110,9 +110,9 @@ describe('pouring without a mouse', () => {
 
   test('keyboard: 1 grabs the cup, arrows move it, E pours it sideways, Escape releases', async () => {
     await resetWorld();
-    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    const { page, errors, close } = await openPage(browser, server.base, { token: TOKEN });
     try {
-      const s = await waitDrawing(page);
+      const s = await waitDrawing(page, 10, START_MS);
       await fillCup(120);
       const full = (await containerState(server.base, CUP)).volume_ml;
       const start = (await containerState(server.base, CUP)).pose.position;
@@ -148,7 +148,7 @@ describe('pouring without a mouse', () => {
       assert.deepEqual(errors, []);
     } finally {
       await api(server.base, 'PUT', '/api/sources/tap', { on: true }).catch(() => {});
-      await page.close();
+      await close();
     }
   });
 });

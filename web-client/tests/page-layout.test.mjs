@@ -6,7 +6,7 @@
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import qrcode from 'qrcode-generator';
-import { PHONE, TOKEN, freePort, launch, openPhone, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
+import { PHONE, TOKEN, freePort, launch, openPhone, openPage, START_MS, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
 
 let server;
 let browser;
@@ -30,7 +30,7 @@ describe('layout', () => {
   test('on a phone the panel is a sheet that opens and closes, and the picture keeps the screen', async () => {
     const { page, errors, close } = await openPhone(browser, server.base, { token: TOKEN });
     try {
-      await waitDrawing(page);
+      await waitDrawing(page, 10, START_MS);
       const screen = PHONE.width * PHONE.height;
       const canvas = await boxOf(page, '#view');
       assert.ok(canvas.width * canvas.height >= 0.99 * screen, `the canvas fills the screen: ${JSON.stringify(canvas)}`);
@@ -63,10 +63,23 @@ describe('layout', () => {
     }
   });
 
-  test('the share dialog shows the observer URL without the token, and a QR code of it', async () => {
-    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+  test('on a small desktop window the help line stays clear of the panel', async () => {
+    const { page, close } = await openPage(browser, server.base, { token: TOKEN, viewport: { width: 800, height: 600 } });
     try {
-      await waitDrawing(page);
+      await waitDrawing(page, 10, START_MS);
+      const panel = await boxOf(page, '#panel');
+      const help = await boxOf(page, '#help');
+      assert.ok(help && help.width > 200, `a readable help line: ${JSON.stringify(help)}`);
+      assert.ok(help.x >= panel.x + panel.width, `beside the panel, not over it: help ${JSON.stringify(help)}, panel ${JSON.stringify(panel)}`);
+    } finally {
+      await close();
+    }
+  });
+
+  test('the share dialog shows the observer URL without the token, and a QR code of it', async () => {
+    const { page, errors, close } = await openPage(browser, server.base, { token: TOKEN });
+    try {
+      await waitDrawing(page, 10, START_MS);
       await page.getByRole('button', { name: 'Share' }).click();
       const dialog = page.locator('dialog#share');
       await poll('the share dialog with its QR code', async () => (await dialog.isVisible()) && (await dialog.locator('.qr svg').count()) === 1);
@@ -87,17 +100,14 @@ describe('layout', () => {
       await poll('the dialog to close', async () => !(await dialog.isVisible()));
       assert.deepEqual(errors, []);
     } finally {
-      await page.close();
+      await close();
     }
   });
 
   test('the projector view shows big readouts and no controls', async () => {
-    const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
-    const errors = [];
-    page.on('pageerror', (e) => errors.push(e.message));
+    const { page, errors, close } = await openPage(browser, server.base, { query: 'presenter' });
     try {
-      await page.goto(`${server.base}/?presenter`);
-      await waitDrawing(page);
+      await waitDrawing(page, 10, START_MS);
       await poll('the projector view', async () => (await snapshot(page)).presenter);
       assert.equal(await page.locator('#panel').isVisible(), false, 'no panel');
       const view = page.locator('#presenter');
@@ -111,7 +121,7 @@ describe('layout', () => {
       await poll('the panel back', async () => page.locator('#panel').isVisible());
       assert.deepEqual(errors, []);
     } finally {
-      await page.close();
+      await close();
     }
   });
 });

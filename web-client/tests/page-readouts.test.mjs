@@ -5,7 +5,7 @@
 
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
-import { TOKEN, api, containerState, freePort, launch, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
+import { TOKEN, api, containerState, freePort, launch, openPage, START_MS, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
 
 const CUP = 'cup';
 
@@ -45,9 +45,9 @@ describe('readouts', () => {
     await api(server.base, 'POST', '/api/sim/pause');
     await api(server.base, 'POST', '/api/sim/reset');
     await poll('the reset world (cup empty)', async () => (await containerState(server.base, CUP)).volume_ml < 1);
-    const { page, errors } = await openViewer(browser, server.base);
+    const { page, errors, close } = await openPage(browser, server.base);
     try {
-      await waitDrawing(page);
+      await waitDrawing(page, 10, START_MS);
       const first = await poll('the first point on the plot', async () => {
         const p = plotOf(await snapshot(page), CUP);
         return p.points >= 1 ? p : null;
@@ -70,14 +70,14 @@ describe('readouts', () => {
       assert.deepEqual(errors, []);
     } finally {
       await api(server.base, 'POST', '/api/sim/resume').catch(() => {});
-      await page.close();
+      await close();
     }
   });
 
   test("the rates are the server's own: measured, then 0 while paused", async () => {
-    const { page, errors } = await openViewer(browser, server.base);
+    const { page, errors, close } = await openPage(browser, server.base);
     try {
-      await waitDrawing(page);
+      await waitDrawing(page, 10, START_MS);
       await page.locator('summary', { hasText: 'Ledger and rates' }).click();
       const rates = await poll('the simulation rate from the server', async () => {
         const r = (await snapshot(page)).panel.rates;
@@ -90,15 +90,15 @@ describe('readouts', () => {
       assert.deepEqual(errors, []);
     } finally {
       await api(server.base, 'POST', '/api/sim/resume').catch(() => {});
-      await page.close();
+      await close();
     }
   });
 
   test('the chooser shows the scene that runs, and a scene someone else loads is said', async () => {
     const original = await api(server.base, 'GET', '/api/scene', undefined, null);
-    const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
+    const { page, errors, close } = await openPage(browser, server.base, { token: TOKEN });
     try {
-      const s0 = await waitDrawing(page);
+      const s0 = await waitDrawing(page, 10, START_MS);
       await poll('the chooser to show thesis', async () => (await page.getByLabel('scene').inputValue()) === 'thesis');
       // Another controller (here: the API) loads the scoop scene.
       await api(server.base, 'PUT', '/api/scene', await api(server.base, 'GET', '/api/scenes/scoop', undefined, null));
@@ -121,16 +121,16 @@ describe('readouts', () => {
       assert.deepEqual(errors, []);
     } finally {
       await api(server.base, 'PUT', '/api/scene', original).catch(() => {});
-      await page.close();
+      await close();
     }
   });
 
   test('a server restart is said', async () => {
     const port = await freePort();
     let own = await startServer(port, ['--scene', 'thesis']);
-    const { page, errors } = await openViewer(browser, own.base);
+    const { page, errors, close } = await openPage(browser, own.base);
     try {
-      const s0 = await waitDrawing(page);
+      const s0 = await waitDrawing(page, 10, START_MS);
       await own.stop();
       own = await startServer(port, ['--scene', 'thesis']);
       await poll('the page to reconnect', async () => {
@@ -141,7 +141,7 @@ describe('readouts', () => {
       assert.match(notice, /server restarted/i);
       assert.deepEqual(errors, []);
     } finally {
-      await page.close();
+      await close();
       await own.stop();
     }
   });

@@ -165,8 +165,9 @@ describe('viewer', () => {
         return v < full - 50 ? v : null;
       }, { timeout: 20000, interval: 200 });
       await shot(page, '04-tilted');
-      await page.mouse.up();
+      // Read while held: a released cup settles upright.
       const st = await containerState(server.base, CUP);
+      await page.mouse.up();
       const q = st.pose.orientation;
       const tilt = 2 * Math.acos(Math.min(1, Math.abs(q[3]))) * (180 / Math.PI);
       assert.ok(tilt > 45, `the cup is tilted (${tilt.toFixed(1)}°)`);
@@ -269,12 +270,13 @@ describe('viewer', () => {
       await page.mouse.down({ button: 'right' });
       for (let i = 1; i <= 8; i++) await page.mouse.move(at.x + 8 * i, at.y + 6 * i);
       await poll('the page to hold the cup', async () => (await snapshot(page)).holding === CUP);
-      await page.mouse.up({ button: 'right' });
+      // Seen while held: a released cup settles upright.
       const q = await poll('/api/state to report the cup tilted', async () => {
         const o = (await containerState(server.base, CUP)).pose.orientation;
         const deg = 2 * Math.acos(Math.min(1, Math.abs(o[3]))) * (180 / Math.PI);
         return deg > 20 ? o : null;
       });
+      await page.mouse.up({ button: 'right' });
       // Tilted about horizontal axes only: no spin about the vertical.
       assert.ok(Math.abs(q[1]) < 0.2, `no spin about the vertical: ${q}`);
       await shot(page, '08-right-drag-tilt');
