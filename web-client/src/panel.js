@@ -12,7 +12,7 @@ import { FLAG_PAUSED, LEDGER_FIELDS, NO_HOLDER } from './state.js';
 import { VolumePlot } from './volume-plot.js';
 
 /** Windows this narrow or narrower get the panel as a bottom sheet (style.css agrees). */
-export const NARROW_MEDIA = '(max-width: 700px)';
+const NARROW_MEDIA = '(max-width: 700px)';
 
 const LEDGER_LABELS = {
   initial: 'initial',
