@@ -132,11 +132,11 @@ export async function openViewer(browser, base, { token } = {}) {
 
 export const snapshot = (page) => page.evaluate(() => window.pourlab);
 
-export async function waitDrawing(page, minFrames = 10) {
+export async function waitDrawing(page, minFrames = 10, timeout = 30000) {
   return poll('the viewer to connect and draw frames', async () => {
     const s = await snapshot(page);
     return s && s.connected && s.frames >= minFrames && s.framesDrawn >= 3 ? s : null;
-  }, { timeout: 30000 });
+  }, { timeout });
 }
 
 export function artifactsDir() {
@@ -276,3 +276,77 @@ export function pixel(img, x, y) {
 }
 
 export const center = (box) => ({ x: box.x + box.width / 2, y: box.y + box.height / 2 });
+
+// --- phones, touch and pose arithmetic (the page-*.test.mjs files) ----------------------------
+
+export const PHONE = { width: 390, height: 844 };
+
+/**
+ * How long the page-*.test.mjs files give a page to start and draw: on a shared machine
+ * SwiftShader's first frames can take tens of seconds (docs/viewer.md, "Bundle and start-up").
+ */
+export const START_MS = 90000;
+
+/**
+ * A page on the viewer in a context of its own (`viewport`, 1280×720 unless said; `phone`: 390×844 with touch
+ * and a coarse pointer), waited for until its scripts have run, not for every resource.
+ */
+export async function openPage(browser, base, { token, query = '', phone = false, viewport = { width: 1280, height: 720 } } = {}) {
+  const options = phone ? { viewport: PHONE, hasTouch: true, isMobile: true, deviceScaleFactor: 1 } : { viewport };
+  const context = await browser.newContext(options);
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  const q = [token ? `token=${token}` : '', query].filter(Boolean).join('&');
+  await page.goto(q ? `${base}/?${q}` : `${base}/`, { waitUntil: 'domcontentloaded', timeout: START_MS });
+  return { page, errors, close: () => context.close() };
+}
+
+/** A page on the viewer as a phone shows it: 390×844, touch, a coarse pointer. */
+export const openPhone = (browser, base, options = {}) => openPage(browser, base, { ...options, phone: true });
+
+/**
+ * Touch input through the DevTools protocol (`Input.dispatchTouchEvent`), which Chromium turns
+ * into touch pointer events. `fingers` holds the points that are down, by id.
+ */
+export async function touchscreen(page) {
+  const cdp = await page.context().newCDPSession(page);
+  const fingers = new Map();
+  const points = () => [...fingers.entries()].map(([id, p]) => ({ id, x: p.x, y: p.y, radiusX: 4, radiusY: 4, force: 1 }));
+  return {
+    async down(id, x, y) {
+      fingers.set(id, { x, y });
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: points() });
+    },
+    async move(id, x, y) {
+      fingers.set(id, { x, y });
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchMove', touchPoints: points() });
+    },
+    async up(id) {
+      fingers.delete(id);
+      await cdp.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: points() });
+    },
+  };
+}
+
+/** The world's up (0, 1, 0) turned by quaternion [x, y, z, w]. */
+export function upOf([x, y, z, w]) {
+  return [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)];
+}
+
+/** The angle (degrees) between a pose's up and the world's up. */
+export function tiltDeg(q) {
+  return (Math.acos(Math.max(-1, Math.min(1, upOf(q)[1]))) * 180) / Math.PI;
+}
+
+/**
+ * The camera's horizontal axes from the page's snapshot: `forward` (the view direction on the
+ * ground) and `right`; a glass that pours sideways across the view has its up along `right`.
+ */
+export function cameraAxes(snap) {
+  const [fx, , fz] = snap.camera.forward;
+  const n = Math.hypot(fx, fz);
+  return { forward: [fx / n, 0, fz / n], right: [-fz / n, 0, fx / n] };
+}
+
+export const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
