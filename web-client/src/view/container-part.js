@@ -1,17 +1,20 @@
 // One drawn convex piece of a container (the whole of a convex one, a region of a concave
-// one): glass from its faces that are not open, its edges, a liquid body clipped at its level,
-// and its surface polygon as a triangle fan in a preallocated buffer. Owns those objects; it
-// is handed the frame's liquid and the container's pose, and reads no state of its own accord.
+// one): glass from its faces that are not open, a rim round each open edge (the mouth, a
+// region's joint), a liquid body clipped at its level, and its surface polygon as a triangle
+// fan in a preallocated buffer. Owns those objects; its materials are materials.js's. It is
+// handed the frame's liquid and the container's pose, and reads no state of its own accord.
 
 import * as THREE from 'three';
-import { toCreasedNormals } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
+import { mergeGeometries, toCreasedNormals } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
 import { MAX_SURFACE } from '../state.js';
-import { WATER, WATER_SURFACE } from './palette.js';
+import { followSurface, isTransmissive, makeGlassMaterial, makeLiquidMaterial, makeRimMaterial, makeSurfaceMaterial } from './materials.js';
 
 /** Faces meeting at a sharper angle than this keep their own normals (a crease). */
 const CREASE_ANGLE = (35 * Math.PI) / 180;
-/** Edges drawn where faces meet at more than this angle (degrees). */
-const EDGE_ANGLE_DEG = 25;
+/** The rim's radius as a fraction of the part's size, and its bounds (m). */
+const RIM_FRACTION = 0.02;
+const RIM_MIN_M = 0.001;
+const RIM_MAX_M = 0.003;
 /** The body's clip sits this far (m) above the surface so the fan covers the cut without a gap. */
 const CLIP_LIFT_M = 0.0004;
 
@@ -23,8 +26,9 @@ export class ContainerPart {
    * `mesh`: {vertices, triangles} in the container's frame. `openFaces`: faces that are not
    * glass (the mouth, a region's joints to its neighbours). `innerFaces`: faces that are not the
    * liquid's skin (joints). `containerIndex` tags the glass for picking; `movable` tints it.
+   * `settings`: the quality level's (quality.js).
    */
-  constructor({ containerIndex, movable, mesh, openFaces, innerFaces }) {
+  constructor({ containerIndex, movable, mesh, openFaces, innerFaces, settings }) {
     const verts = new Float32Array(mesh.vertices.length * 3);
     mesh.vertices.forEach((v, i) => verts.set(v, i * 3));
     const wallIdx = [];
@@ -44,66 +48,42 @@ export class ContainerPart {
     const bodyGeom = toCreasedNormals(bodyGeomIndexed, CREASE_ANGLE);
     bodyGeomIndexed.dispose();
 
-    this.glass = new THREE.Mesh(
-      glassGeom,
-      new THREE.MeshPhysicalMaterial({
-        color: movable ? 0xf4fbff : 0xe9f2f7,
-        metalness: 0,
-        roughness: 0.06,
-        transparent: true,
-        opacity: 0.28,
-        side: THREE.DoubleSide,
-        depthWrite: false,
-        clearcoat: 1,
-        clearcoatRoughness: 0.05,
-        specularIntensity: 1,
-        envMapIntensity: 1,
-      }),
-    );
+    this.glass = new THREE.Mesh(glassGeom, makeGlassMaterial(settings, movable));
     this.glass.renderOrder = 2;
     this.glass.castShadow = true;
     this.glass.userData.container = containerIndex;
 
-    // Edges of the glass; a region's open rim (its joint to a neighbour) shows as a seam.
-    this.edges = new THREE.LineSegments(
-      new THREE.EdgesGeometry(wallGeom, EDGE_ANGLE_DEG),
-      new THREE.LineBasicMaterial({ color: movable ? 0x3d6f8f : 0x6b7c88, transparent: true, opacity: 0.85 }),
-    );
-    this.edges.renderOrder = 3;
+    glassGeom.computeBoundingBox();
+    /** The glass's bounding box in the container's frame. */
+    this.box = glassGeom.boundingBox;
+    const size = this.box.getSize(new THREE.Vector3());
+    // A region's open rim (its joint to a neighbour) shows as a seam.
+    this.rim = makeRim(wallIdx, verts, clampRimRadius(RIM_FRACTION * Math.max(size.x, size.z)), makeRimMaterial(settings, movable));
     wallGeom.dispose();
 
     // The level as a clipping plane: in the container's frame as the frame gave it, and in the
     // world at the displayed pose.
     this.clipWorld = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
     this.clipLocal = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
-    this.body = new THREE.Mesh(
-      bodyGeom,
-      new THREE.MeshPhysicalMaterial({
-        color: WATER,
-        roughness: 0.15,
-        metalness: 0,
-        clearcoat: 0.6,
-        side: THREE.DoubleSide,
-        clippingPlanes: [this.clipWorld],
-        transparent: true,
-        opacity: 0.88,
-      }),
-    );
+    // Light crosses about the body's width on its way through.
+    const thickness = 0.8 * Math.min(size.x, size.z);
+    this.body = new THREE.Mesh(bodyGeom, makeLiquidMaterial(settings, this.clipWorld, thickness));
     this.body.renderOrder = 1;
     this.body.visible = false;
 
-    this.surface = makeSurfaceFan();
+    this.surface = makeSurfaceFan(makeSurfaceMaterial(settings));
     this.surfAttr = this.surface.geometry.getAttribute('position');
     this.normAttr = this.surface.geometry.getAttribute('normal');
-
-    glassGeom.computeBoundingBox();
-    /** The glass's bounding box in the container's frame. */
-    this.box = glassGeom.boundingBox;
   }
 
   /** Its objects, in the order they are added to the container's group. */
   get objects() {
-    return [this.glass, this.edges, this.body, this.surface];
+    return this.rim ? [this.glass, this.rim, this.body, this.surface] : [this.glass, this.body, this.surface];
+  }
+
+  /** Which of its materials refract (for the test snapshot). */
+  get transmissive() {
+    return { glass: isTransmissive(this.glass.material), liquid: isTransmissive(this.body.material) };
   }
 
   /** What it draws now: body and surface shown. */
@@ -157,11 +137,12 @@ export class ContainerPart {
     if (!this.body.visible) return;
     this.clipWorld.copy(this.clipLocal).applyMatrix4(matrixWorld);
     this.clipWorld.constant += CLIP_LIFT_M;
+    followSurface(this.body.material);
   }
 }
 
 /** A surface of up to MAX_SURFACE vertices as a fan (0, i, i + 1), empty until a frame fills it. */
-function makeSurfaceFan() {
+function makeSurfaceFan(material) {
   const geometry = new THREE.BufferGeometry();
   const positions = new THREE.BufferAttribute(new Float32Array(MAX_SURFACE * 3), 3);
   positions.setUsage(THREE.DynamicDrawUsage);
@@ -177,23 +158,74 @@ function makeSurfaceFan() {
   const normals = new THREE.BufferAttribute(new Float32Array(MAX_SURFACE * 3), 3);
   normals.setUsage(THREE.DynamicDrawUsage);
   geometry.setAttribute('normal', normals);
-  const surface = new THREE.Mesh(
-    geometry,
-    new THREE.MeshPhysicalMaterial({
-      color: WATER_SURFACE,
-      roughness: 0.05,
-      metalness: 0,
-      clearcoat: 1,
-      side: THREE.DoubleSide,
-      transparent: true,
-      opacity: 0.92,
-      polygonOffset: true,
-      polygonOffsetFactor: -1,
-      polygonOffsetUnits: -1,
-    }),
-  );
+  const surface = new THREE.Mesh(geometry, material);
   surface.frustumCulled = false;
   surface.renderOrder = 1;
   surface.visible = false;
   return surface;
+}
+
+function clampRimRadius(r) {
+  return Math.min(RIM_MAX_M, Math.max(RIM_MIN_M, r));
+}
+
+/**
+ * A tube along every open edge of the wall (edges of exactly one wall triangle, `wallIdx` into
+ * `verts`), one closed loop per opening; null when the wall is closed.
+ */
+function makeRim(wallIdx, verts, radius, material) {
+  const loops = boundaryLoops(wallIdx);
+  if (loops.length === 0) return null;
+  const point = (i) => new THREE.Vector3(verts[i * 3], verts[i * 3 + 1], verts[i * 3 + 2]);
+  const tubes = loops.map((loop) => {
+    const path = new THREE.CurvePath();
+    for (let k = 0; k < loop.length; k++) path.add(new THREE.LineCurve3(point(loop[k]), point(loop[(k + 1) % loop.length])));
+    return new THREE.TubeGeometry(path, loop.length * 4, radius, 8, true);
+  });
+  const geometry = tubes.length === 1 ? tubes[0] : mergeGeometries(tubes);
+  if (tubes.length > 1) for (const t of tubes) t.dispose();
+  const rim = new THREE.Mesh(geometry, material);
+  rim.renderOrder = 3;
+  rim.castShadow = true;
+  return rim;
+}
+
+/** The wall's open edges chained into loops of vertex indices. */
+function boundaryLoops(wallIdx) {
+  const count = new Map();
+  const key = (a, b) => (a < b ? `${a},${b}` : `${b},${a}`);
+  for (let t = 0; t < wallIdx.length; t += 3) {
+    for (let e = 0; e < 3; e++) {
+      const k = key(wallIdx[t + e], wallIdx[t + ((e + 1) % 3)]);
+      count.set(k, (count.get(k) || 0) + 1);
+    }
+  }
+  const next = new Map();
+  for (const [k, n] of count) {
+    if (n !== 1) continue;
+    const [a, b] = k.split(',').map(Number);
+    if (!next.has(a)) next.set(a, []);
+    if (!next.has(b)) next.set(b, []);
+    next.get(a).push(b);
+    next.get(b).push(a);
+  }
+  const loops = [];
+  const seen = new Set();
+  for (const startVertex of next.keys()) {
+    if (seen.has(startVertex)) continue;
+    const loop = [startVertex];
+    seen.add(startVertex);
+    let prev = -1;
+    let at = startVertex;
+    for (;;) {
+      const step = next.get(at).find((v) => v !== prev && !seen.has(v));
+      if (step === undefined) break;
+      loop.push(step);
+      seen.add(step);
+      prev = at;
+      at = step;
+    }
+    if (loop.length >= 3) loops.push(loop);
+  }
+  return loops;
 }

@@ -23,8 +23,10 @@ export class ContainerView {
   /**
    * `spec`: the hello's container (index, id, movable, mesh, regions). `blobTexture`: the shadow
    * blob's picture, or null (shadow maps draw the shadow). `groundY`: the floor's height.
+   * `settings`: the quality level's (quality.js).
    */
-  constructor({ spec, blobTexture, groundY }) {
+  constructor({ spec, blobTexture, groundY, settings }) {
+    this.settings = settings;
     this.spec = spec;
     this.groundY = groundY;
     this.group = new THREE.Group();
@@ -63,7 +65,7 @@ export class ContainerView {
   }
 
   addPart({ mesh, openFaces, innerFaces }) {
-    const part = new ContainerPart({ containerIndex: this.spec.index, movable: this.spec.movable, mesh, openFaces, innerFaces });
+    const part = new ContainerPart({ containerIndex: this.spec.index, movable: this.spec.movable, mesh, openFaces, innerFaces, settings: this.settings });
     this.group.add(...part.objects);
     return part;
   }
@@ -154,6 +156,11 @@ export class ContainerView {
   /** What each part draws now (for the test snapshot): body and surface shown. */
   partsDrawn() {
     return this.parts.map((p) => p.drawn);
+  }
+
+  /** Whether its glass and liquid refract (for the test snapshot). */
+  get transmissive() {
+    return this.parts[0].transmissive;
   }
 
   /** The glass's box on the page in CSS pixels, seen by `camera` on a canvas at `rect`. */

@@ -1,6 +1,7 @@
-// Picture quality: which one a page starts at, and at low quality the resolution traded for
-// frame rate. Owns the display-rate measure (frames a second over ~1 s windows). It changes
-// only the renderer's pixel ratio; what a quality draws is the stage's and the views' business.
+// Picture quality: the levels a page can draw at and what each draws, which one a page starts
+// at, and, at low quality, the resolution traded for frame rate. Owns the display-rate measure
+// (frames a second over ~1 s windows). It changes only the renderer's pixel ratio; the stage,
+// the materials and the views read a level's settings (`QUALITY_LEVELS`) and draw accordingly.
 
 /** A pixel ratio step when trading resolution for frame rate. */
 const PIXEL_RATIO_STEP = 0.125;
@@ -11,11 +12,34 @@ const SLOW_FPS = 20;
 const FAST_FPS = 45;
 
 /**
- * 'high' or 'low'. Software renderers (SwiftShader in headless Chromium, llvmpipe) get the
- * cheaper picture: no MSAA, no shadows, pixel ratio 1. `?quality=high|low` overrides the guess.
+ * What each level draws. `transmission`: glass and liquid refract and absorb what is behind
+ * them (MeshPhysicalMaterial transmission, an extra render pass); without it they are blended.
+ * `shadowMaps`: the key light's shadow map (containers and taps); without it soft blobs under
+ * the containers. Every level draws the droplets' shadows on the floor (projected, no map), the
+ * landing marker, puddles and graduations: they are the depth cues and cost little.
+ * `physical`: the physical (clearcoat, ior) shading of glass and liquid, else standard.
+ * `maxPixelRatio`: the highest pixel ratio; `adaptive`: lower it while frames are slow.
+ */
+export const QUALITY_LEVELS = {
+  high: { transmission: true, shadowMaps: true, antialias: true, fog: true, physical: true, maxPixelRatio: 2, adaptive: false },
+  medium: { transmission: false, shadowMaps: false, antialias: true, fog: true, physical: true, maxPixelRatio: 1.5, adaptive: false },
+  low: { transmission: false, shadowMaps: false, antialias: false, fog: false, physical: false, maxPixelRatio: 1, adaptive: true },
+};
+
+/**
+ * 'high', 'medium' or 'low'. Software renderers (SwiftShader in headless Chromium, llvmpipe)
+ * get 'low'; other GPUs 'high'. `?quality=high|medium|low` overrides the guess; an unknown
+ * value is ignored.
  */
 export function chooseQuality(search) {
-  return new URLSearchParams(search).get('quality') || (isSoftwareRenderer() ? 'low' : 'high');
+  const asked = new URLSearchParams(search).get('quality');
+  if (asked && Object.hasOwn(QUALITY_LEVELS, asked)) return asked;
+  return isSoftwareRenderer() ? 'low' : 'high';
+}
+
+/** The settings of level `quality` (see QUALITY_LEVELS). */
+export function qualitySettings(quality) {
+  return QUALITY_LEVELS[quality] ?? QUALITY_LEVELS.low;
 }
 
 function isSoftwareRenderer() {
@@ -33,7 +57,7 @@ function isSoftwareRenderer() {
 
 export class QualityTuner {
   constructor({ quality, renderer }) {
-    this.quality = quality;
+    this.settings = qualitySettings(quality);
     this.renderer = renderer;
     /** Display frames a second, measured over the last full window (0 until then). */
     this.fps = 0;
@@ -53,13 +77,14 @@ export class QualityTuner {
     return this.adaptResolution();
   }
 
-  /** Software rendering: trade resolution for frame rate (between 0.5 and 1 pixel ratio). */
+  /** Adaptive levels trade resolution for frame rate (between 0.5 and their highest ratio). */
   adaptResolution() {
-    if (this.quality !== 'low') return false;
+    if (!this.settings.adaptive) return false;
     const ratio = this.renderer.getPixelRatio();
+    const top = Math.min(MAX_LOW_PIXEL_RATIO, this.settings.maxPixelRatio);
     let next = ratio;
     if (this.fps < SLOW_FPS && ratio > MIN_PIXEL_RATIO) next = Math.max(MIN_PIXEL_RATIO, ratio - PIXEL_RATIO_STEP);
-    else if (this.fps > FAST_FPS && ratio < MAX_LOW_PIXEL_RATIO) next = Math.min(MAX_LOW_PIXEL_RATIO, ratio + PIXEL_RATIO_STEP);
+    else if (this.fps > FAST_FPS && ratio < top) next = Math.min(top, ratio + PIXEL_RATIO_STEP);
     if (next === ratio) return false;
     this.renderer.setPixelRatio(next);
     return true;

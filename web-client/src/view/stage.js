@@ -17,24 +17,26 @@ const GROUND_SIZE = 8;
 const SIDE_PANEL_MIN_WIDTH = 700;
 
 export class Stage {
-  /** `panel`: the element whose width the picture leaves free on the left (wide windows). */
-  constructor({ canvas, quality, panel }) {
+  /**
+   * `settings`: the quality level's (quality.js). `panel`: the element whose width the picture
+   * leaves free on the left (wide windows).
+   */
+  constructor({ canvas, settings, panel }) {
     this.canvas = canvas;
     this.panel = panel;
-    const high = quality !== 'low';
-    const renderer = new THREE.WebGLRenderer({ canvas, antialias: high, powerPreference: 'high-performance' });
-    renderer.setPixelRatio(high ? Math.min(window.devicePixelRatio || 1, 2) : 1);
+    const renderer = new THREE.WebGLRenderer({ canvas, antialias: settings.antialias, powerPreference: 'high-performance' });
+    renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, settings.maxPixelRatio));
     renderer.localClippingEnabled = true;
     renderer.outputColorSpace = THREE.SRGBColorSpace;
     renderer.toneMapping = THREE.ACESFilmicToneMapping;
     renderer.toneMappingExposure = 1.05;
-    renderer.shadowMap.enabled = high;
+    renderer.shadowMap.enabled = settings.shadowMaps;
     renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer = renderer;
 
     const scene = new THREE.Scene();
     scene.background = new THREE.Color(SKY);
-    if (high) scene.fog = new THREE.Fog(SKY, 4, 12);
+    if (settings.fog) scene.fog = new THREE.Fog(SKY, 4, 12);
     this.scene = scene;
     // A soft studio environment for reflections on glass, chrome and water.
     const pmrem = new THREE.PMREMGenerator(renderer);
@@ -46,7 +48,7 @@ export class Stage {
     this.camera.position.set(0.6, 0.55, 1.1);
 
     this.sun = this.addLights();
-    this.ground = makeGround(quality);
+    this.ground = makeGround(settings);
     scene.add(this.ground);
 
     /** Created by `createControls`, after the page's own pointer listeners (interaction.js). */
@@ -172,7 +174,7 @@ export class Stage {
 }
 
 /** A floor of 40 cm tiles with lines every 10 cm. */
-function makeGround(quality) {
+function makeGround(settings) {
   const group = new THREE.Group();
   const c = document.createElement('canvas');
   c.width = c.height = 256;
@@ -196,13 +198,12 @@ function makeGround(quality) {
   tex.colorSpace = THREE.SRGBColorSpace;
   tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
   tex.repeat.set(GROUND_SIZE / 0.4, GROUND_SIZE / 0.4); // one tile = 40 cm, lines every 10 cm
-  tex.anisotropy = quality === 'low' ? 1 : 4;
+  tex.anisotropy = settings.physical ? 4 : 1;
   // The floor fills most of the screen: on a software renderer its shading is most of the
-  // frame's cost, so it gets the cheap Lambert model there.
-  const material =
-    quality === 'low'
-      ? new THREE.MeshLambertMaterial({ map: tex })
-      : new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 });
+  // frame's cost, so the low level gives it the cheap Lambert model.
+  const material = settings.physical
+    ? new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 })
+    : new THREE.MeshLambertMaterial({ map: tex });
   const plane = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE, GROUND_SIZE), material);
   plane.rotation.x = -Math.PI / 2;
   plane.receiveShadow = true;

@@ -7,7 +7,7 @@ import * as THREE from 'three';
 import { ContainerView, makeBlobTexture } from './container-view.js';
 import { DisplayClock } from './display-clock.js';
 import { ParticleView } from './particle-view.js';
-import { chooseQuality, QualityTuner } from './quality.js';
+import { chooseQuality, QualityTuner, qualitySettings } from './quality.js';
 import { Stage } from './stage.js';
 import { TapView } from './tap-view.js';
 
@@ -17,11 +17,12 @@ export class View {
     this.state = state;
     this.canvas = canvas;
     this.quality = chooseQuality(location.search);
-    this.stage = new Stage({ canvas, quality: this.quality, panel });
+    this.settings = qualitySettings(this.quality);
+    this.stage = new Stage({ canvas, settings: this.settings, panel });
     this.tuner = new QualityTuner({ quality: this.quality, renderer: this.stage.renderer });
-    // Without shadow maps (software rendering), a soft blob under each container shows where
-    // it is above the floor.
-    this.blobTexture = this.quality === 'low' ? makeBlobTexture() : null;
+    // Without shadow maps (software rendering, the cheaper levels), a soft blob under each
+    // container shows where it is above the floor.
+    this.blobTexture = this.settings.shadowMaps ? null : makeBlobTexture();
 
     this.world = new THREE.Group(); // rebuilt on each hello
     this.stage.scene.add(this.world);
@@ -94,7 +95,7 @@ export class View {
     this.particles.setDropletSize(hello.scene?.particles_per_ml ?? 10);
 
     this.containers = (hello.containers || []).map((spec) => {
-      const container = new ContainerView({ spec, blobTexture: this.blobTexture, groundY });
+      const container = new ContainerView({ spec, blobTexture: this.blobTexture, groundY, settings: this.settings });
       this.world.add(container.group);
       if (container.blob) this.world.add(container.blob);
       return container;
