@@ -1,78 +1,62 @@
-// The droplets: one point cloud over a preallocated buffer for every particle the store can
-// hold, each placed on its parabola at the displayed simulated time. Reads the particle store,
-// gravity and ground height from the state; owns only its buffer and its upload range.
+// The droplets: every particle of the store placed on its parabola at the displayed simulated
+// time (its head) and a moment before (its tail), for the stream's capsules (stream.js), and
+// where droplets reach the floor this frame (for puddles and the test snapshot). Reads the
+// particle store, gravity and ground height from the state; owns only the stream it fills.
 // `draw` allocates nothing.
 
-import * as THREE from 'three';
 import { MAX_PARTICLES } from '../particles.js';
-import { WATER } from './palette.js';
+import { Stream } from './stream.js';
 
 /** Drawn droplet diameter limits (m): too small to see, too large to read as a stream. */
 const MIN_DROPLET_M = 0.003;
 const MAX_DROPLET_M = 0.02;
+/**
+ * A droplet's capsule reaches back to where it was this long ago (s): about a display frame,
+ * so droplets that follow each other this closely join into one stream.
+ */
+const TRAIL_S = 0.014;
+/** Droplets lower than this above the floor (m) count as reaching it. */
+const FLOOR_BAND_M = 0.012;
 
 export class ParticleView {
   constructor() {
-    this.positions = new Float32Array(MAX_PARTICLES * 3);
-    const geometry = new THREE.BufferGeometry();
-    const attr = new THREE.BufferAttribute(this.positions, 3);
-    attr.setUsage(THREE.DynamicDrawUsage);
-    geometry.setAttribute('position', attr);
-    geometry.setDrawRange(0, 0);
-    geometry.boundingSphere = new THREE.Sphere(new THREE.Vector3(), 1e6); // never culled
-    this.attr = attr;
-    this.uploadRange = { start: 0, count: 0 };
-    const material = new THREE.ShaderMaterial({
-      uniforms: {
-        uSize: { value: 0.006 },
-        uScale: { value: 500 },
-        uColor: { value: WATER.clone() },
-      },
-      vertexShader: /* glsl */ `
-        uniform float uSize;
-        uniform float uScale;
-        void main() {
-          vec4 mv = modelViewMatrix * vec4(position, 1.0);
-          gl_Position = projectionMatrix * mv;
-          gl_PointSize = max(2.0, uSize * uScale / -mv.z);
-        }`,
-      fragmentShader: /* glsl */ `
-        uniform vec3 uColor;
-        void main() {
-          vec2 c = gl_PointCoord * 2.0 - 1.0;
-          c.y = -c.y;
-          float r2 = dot(c, c);
-          if (r2 > 1.0) discard;
-          vec3 n = vec3(c, sqrt(1.0 - r2));
-          vec3 l = normalize(vec3(0.35, 0.75, 0.55));
-          float diffuse = max(dot(n, l), 0.0);
-          float spec = pow(max(dot(reflect(-l, n), vec3(0.0, 0.0, 1.0)), 0.0), 20.0);
-          gl_FragColor = vec4(uColor * (0.45 + 0.7 * diffuse) + vec3(0.7) * spec, 1.0);
-          #include <colorspace_fragment>
-        }`,
-    });
-    this.uniforms = material.uniforms;
-    this.points = new THREE.Points(geometry, material);
-    this.points.frustumCulled = false;
+    this.stream = new Stream(MAX_PARTICLES);
     /** Droplets drawn by the last display frame. */
     this.drawn = 0;
+    /**
+     * Where droplets reached the floor: how many in the last display frame, the mean x, z of the
+     * last frame in which some did, and whether any did since the scene began.
+     */
+    this.floor = { count: 0, x: 0, z: 0, seen: false };
+  }
+
+  /** Its meshes, for the scene. */
+  get objects() {
+    return this.stream.objects;
   }
 
   /** The drawn droplet size from the scene's particles per mL: a sphere of a droplet's volume. */
   setDropletSize(particlesPerMl) {
     const dropletM3 = 1e-6 / Math.max(particlesPerMl, 1e-3);
     const diameter = Math.cbrt((6 * dropletM3) / Math.PI);
-    this.uniforms.uSize.value = Math.min(Math.max(diameter, MIN_DROPLET_M), MAX_DROPLET_M);
+    this.stream.setDropletSize(Math.min(Math.max(diameter, MIN_DROPLET_M), MAX_DROPLET_M));
   }
 
-  /** Pixels that one metre covers at one metre's distance (the stage's `pointScale`). */
-  setPointScale(pixels) {
-    this.uniforms.uScale.value = pixels;
+  /** Pixels that one metre covers at one metre's distance, and the drawing buffer's size. */
+  setScreen(pointScale, width, height) {
+    this.stream.setScreen(pointScale, width, height);
+  }
+
+  /** A new scene: no droplet has reached its floor. */
+  reset() {
+    this.hide();
+    this.floor.seen = false;
   }
 
   hide() {
-    this.points.geometry.setDrawRange(0, 0);
+    this.stream.show(0);
     this.drawn = 0;
+    this.floor.count = 0;
   }
 
   /** Places every particle of `state.particles` above the ground at simulated time `t`. */
@@ -82,12 +66,17 @@ export class ParticleView {
     const gy = state.gravity[1] * 0.5;
     const gz = state.gravity[2] * 0.5;
     const groundY = state.groundY;
-    const out = this.positions;
+    this.stream.setGroundY(groundY);
+    const heads = this.stream.heads;
+    const tails = this.stream.tails;
     const p0 = store.p0;
     const v0 = store.v0;
     const t0 = store.t0;
     const n = store.count;
     let drawn = 0;
+    let floorCount = 0;
+    let floorX = 0;
+    let floorZ = 0;
     for (let i = 0; i < n; i++) {
       let age = t - t0[i];
       if (age < 0) age = 0;
@@ -95,19 +84,30 @@ export class ParticleView {
       const y = p0[k + 1] + v0[k + 1] * age + gy * age * age;
       if (y < groundY) continue;
       const d = drawn * 3;
-      out[d] = p0[k] + v0[k] * age + gx * age * age;
-      out[d + 1] = y;
-      out[d + 2] = p0[k + 2] + v0[k + 2] * age + gz * age * age;
+      const x = p0[k] + v0[k] * age + gx * age * age;
+      const z = p0[k + 2] + v0[k + 2] * age + gz * age * age;
+      heads[d] = x;
+      heads[d + 1] = y;
+      heads[d + 2] = z;
+      let back = age - TRAIL_S;
+      if (back < 0) back = 0;
+      tails[d] = p0[k] + v0[k] * back + gx * back * back;
+      tails[d + 1] = p0[k + 1] + v0[k + 1] * back + gy * back * back;
+      tails[d + 2] = p0[k + 2] + v0[k + 2] * back + gz * back * back;
+      if (y < groundY + FLOOR_BAND_M) {
+        floorCount++;
+        floorX += x;
+        floorZ += z;
+      }
       drawn++;
     }
     this.drawn = drawn;
-    // Upload only the drawn part, through one reused range object (three.js empties the list
-    // after each upload; pushing the same object back allocates nothing).
-    const attr = this.attr;
-    this.uploadRange.count = drawn * 3;
-    attr.updateRanges.length = 0;
-    attr.updateRanges.push(this.uploadRange);
-    attr.needsUpdate = true;
-    this.points.geometry.setDrawRange(0, drawn);
+    this.floor.count = floorCount;
+    if (floorCount > 0) {
+      this.floor.x = floorX / floorCount;
+      this.floor.z = floorZ / floorCount;
+      this.floor.seen = true;
+    }
+    this.stream.show(drawn);
   }
 }

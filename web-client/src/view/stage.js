@@ -55,6 +55,8 @@ export class Stage {
     this.controls = null;
     /** Pixels that one metre covers at one metre's distance (droplet sizes); set by `resize`. */
     this.pointScale = 500;
+    /** The drawing buffer's size in pixels; set by `resize`. */
+    this.drawingBufferSize = new THREE.Vector2(1, 1);
   }
 
   createControls() {
@@ -110,6 +112,7 @@ export class Stage {
     const free = this.panel && w > SIDE_PANEL_MIN_WIDTH ? this.panel.offsetWidth + 12 : 0;
     this.camera.setViewOffset(w, h, -free / 2, 0, w, h);
     this.camera.updateProjectionMatrix();
+    this.renderer.getDrawingBufferSize(this.drawingBufferSize);
     const px = h * this.renderer.getPixelRatio();
     this.pointScale = px / (2 * Math.tan((this.camera.fov * Math.PI) / 360));
   }

@@ -7,6 +7,7 @@ import * as THREE from 'three';
 import { ContainerView, makeBlobTexture } from './container-view.js';
 import { DisplayClock } from './display-clock.js';
 import { ParticleView } from './particle-view.js';
+import { Puddles } from './puddle.js';
 import { chooseQuality, QualityTuner, qualitySettings } from './quality.js';
 import { Stage } from './stage.js';
 import { TapView } from './tap-view.js';
@@ -31,7 +32,9 @@ export class View {
     this.pickables = [];
 
     this.particles = new ParticleView();
-    this.stage.scene.add(this.particles.points);
+    this.stage.scene.add(...this.particles.objects);
+    this.puddles = new Puddles(this.settings);
+    this.stage.scene.add(this.puddles.group);
     this.clock = new DisplayClock();
     /** Display frames drawn with a world in them (tests wait for a few). */
     this.framesDrawn = 0;
@@ -78,7 +81,8 @@ export class View {
 
   resize() {
     this.stage.resize();
-    this.particles.setPointScale(this.stage.pointScale);
+    const buffer = this.stage.drawingBufferSize;
+    this.particles.setScreen(this.stage.pointScale, buffer.x, buffer.y);
   }
 
   /** Drops the old scene's objects and builds the new one from a hello. */
@@ -93,6 +97,8 @@ export class View {
     const groundY = hello.ground_y ?? 0;
     this.stage.groundY = groundY;
     this.particles.setDropletSize(hello.scene?.particles_per_ml ?? 10);
+    this.particles.reset();
+    this.puddles.clear(groundY);
 
     this.containers = (hello.containers || []).map((spec) => {
       const container = new ContainerView({ spec, blobTexture: this.blobTexture, groundY, settings: this.settings });
@@ -138,6 +144,7 @@ export class View {
         this.fit();
       }
       this.particles.draw(state, this.clock.advance(now, state));
+      this.puddles.update(state, this.particles.floor);
       this.framesDrawn++;
     } else {
       this.particles.hide();
