@@ -81,6 +81,7 @@ function snapshot() {
     framesDrawn: view.framesDrawn,
     pixelRatio: view.pixelRatio,
     quality: view.quality,
+    look: view.lookSnapshot(),
     particlesInStore: state.particles.count,
     particlesDrawn: view.particlesDrawn,
     displayTime: view.displayTime,

@@ -5,7 +5,9 @@
 
 import * as THREE from 'three';
 import { ContainerView, makeBlobTexture } from './container-view.js';
+import { NO_HOLDER } from '../state.js';
 import { DisplayClock } from './display-clock.js';
+import { LandingMarker } from './marker.js';
 import { ParticleView } from './particle-view.js';
 import { Puddles } from './puddle.js';
 import { chooseQuality, QualityTuner, qualitySettings } from './quality.js';
@@ -35,6 +37,8 @@ export class View {
     this.stage.scene.add(...this.particles.objects);
     this.puddles = new Puddles(this.settings);
     this.stage.scene.add(this.puddles.group);
+    this.marker = new LandingMarker();
+    this.stage.scene.add(this.marker.group);
     this.clock = new DisplayClock();
     /** Display frames drawn with a world in them (tests wait for a few). */
     this.framesDrawn = 0;
@@ -107,6 +111,7 @@ export class View {
       return container;
     });
     this.pickables = this.containers.flatMap((c) => c.pickables);
+    this.marker.build(this.containers);
     this.taps = (hello.sources || []).map((source) => {
       const tap = new TapView({ source, groundY });
       this.world.add(tap.group);
@@ -139,6 +144,7 @@ export class View {
       const list = this.containers;
       const records = state.containers;
       for (let i = 0; i < list.length && i < records.length; i++) list[i].update(records[i], alpha, state.frames);
+      this.marker.update(now, this.heldIndex(), list, state);
       if (this.needsFit) {
         this.needsFit = false;
         this.fit();
@@ -150,6 +156,32 @@ export class View {
       this.particles.hide();
     }
     this.stage.render();
+  }
+
+  /** The container to mark where it pours: the one this page holds, else one any client holds, else -1. */
+  heldIndex() {
+    const list = this.containers;
+    const records = this.state.containers;
+    for (let i = 0; i < list.length; i++) if (list[i].override) return i;
+    for (let i = 0; i < list.length && i < records.length; i++) if (records[i].holder !== NO_HOLDER) return i;
+    return -1;
+  }
+
+  /**
+   * What the look of the picture shows now, as plain values (for the test snapshot): the
+   * landing marker, the puddles, where droplets reach the floor, and per container whether
+   * its glass and liquid refract and the graduations drawn.
+   */
+  lookSnapshot() {
+    const m = this.marker.shown;
+    const floor = this.particles.floor;
+    return {
+      settings: { ...this.settings },
+      marker: m.container === null ? null : { container: m.container, on: m.on, mouth: m.mouth.toArray(), point: m.point.toArray() },
+      floorDrops: floor.count > 0 ? { count: floor.count, x: floor.x, z: floor.z } : null,
+      puddles: this.puddles.shown,
+      containers: this.containers.map((c) => ({ id: c.spec.id, transmissive: c.transmissive })),
+    };
   }
 
   /** Frames the scene's glass and taps: on the first frame after a hello with a new scene. */
