@@ -54,6 +54,8 @@ export class ContainerView {
     this.box.getCenter(this.pivot);
 
     this.blob = blobTexture ? makeBlob(this.box, blobTexture) : null;
+    /** Its graduations ({group, marks}, graduations.js), set by the view when the scene asks. */
+    this.graduations = null;
     /** Which frame the liquid was last placed from (`state.frames`). */
     this.framesSeen = -1;
     /** The latest frame's map from the world into the container's frame. */

@@ -7,6 +7,7 @@ import * as THREE from 'three';
 import { ContainerView, makeBlobTexture } from './container-view.js';
 import { NO_HOLDER } from '../state.js';
 import { DisplayClock } from './display-clock.js';
+import { makeGraduations } from './graduations.js';
 import { LandingMarker } from './marker.js';
 import { ParticleView } from './particle-view.js';
 import { Puddles } from './puddle.js';
@@ -106,6 +107,8 @@ export class View {
 
     this.containers = (hello.containers || []).map((spec) => {
       const container = new ContainerView({ spec, blobTexture: this.blobTexture, groundY, settings: this.settings });
+      container.graduations = makeGraduations(cavityMeshes(spec), hello.scene?.containers?.[spec.index]?.graduations_ml);
+      if (container.graduations) container.group.add(container.graduations.group);
       this.world.add(container.group);
       if (container.blob) this.world.add(container.blob);
       return container;
@@ -180,7 +183,7 @@ export class View {
       marker: m.container === null ? null : { container: m.container, on: m.on, mouth: m.mouth.toArray(), point: m.point.toArray() },
       floorDrops: floor.count > 0 ? { count: floor.count, x: floor.x, z: floor.z } : null,
       puddles: this.puddles.shown,
-      containers: this.containers.map((c) => ({ id: c.spec.id, transmissive: c.transmissive })),
+      containers: this.containers.map((c) => ({ id: c.spec.id, transmissive: c.transmissive, graduations: c.graduations ? c.graduations.marks : [] })),
     };
   }
 
@@ -205,4 +208,10 @@ export class View {
     const c = this.containers[index];
     return c ? c.screenBox(this.stage.camera, this.canvas.getBoundingClientRect()) : null;
   }
+}
+
+/** A container's cavity as closed meshes: one per region of a concave one, else its mesh. */
+function cavityMeshes(spec) {
+  if (Array.isArray(spec.regions) && spec.regions.length > 1) return spec.regions.map((r) => r.mesh);
+  return spec.mesh ? [spec.mesh] : [];
 }

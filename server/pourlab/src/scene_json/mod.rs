@@ -11,7 +11,9 @@ mod scene;
 mod shape;
 
 pub use pose::{PoseError, PoseFault, PoseJson, TiltJson};
-pub use scene::{BuildError, ContainerJson, OutflowJson, SceneJson, SourceJson};
+pub use scene::{
+    BuildError, ContainerJson, GraduationsJson, MAX_GRADUATIONS, OutflowJson, SceneJson, SourceJson,
+};
 pub use shape::{BoxJson, RegionJson, ShapeJson, WholeJson};
 
 use liquid::Scene;
@@ -108,6 +110,70 @@ mod tests {
         let written = serde_json::to_string(&json).unwrap();
         assert!(!written.contains("level_error_budget_mm"), "{written}");
         assert_eq!(parse_scene(written.as_bytes()).unwrap().0, json);
+    }
+
+    const CUP: &str =
+        r#"{"id": "a", "shape": {"box": {"size": [0.1, 0.1, 0.1]}}, "pose": {"position": [0,0,0]}"#;
+
+    fn with_graduations(graduations: &str) -> String {
+        format!(r#"{{"containers": [{CUP}, "graduations_ml": {graduations}}}]}}"#)
+    }
+
+    #[test]
+    fn graduations_read_as_a_list_or_a_step_and_are_written_back_the_same() {
+        for (given, expected) in [
+            (
+                "[100, 250.5, 300]",
+                GraduationsJson::Marks(vec![100.0, 250.5, 300.0]),
+            ),
+            (r#"{"every": 50}"#, GraduationsJson::Every { every: 50.0 }),
+        ] {
+            let (json, _) = parse_scene(with_graduations(given).as_bytes()).unwrap();
+            assert_eq!(json.containers[0].graduations_ml, Some(expected));
+            let written = serde_json::to_string(&json).unwrap();
+            assert_eq!(
+                parse_scene(written.as_bytes()).unwrap().0,
+                json,
+                "{written}"
+            );
+        }
+        // None given, none written.
+        let (json, _) = parse_scene(format!(r#"{{"containers": [{CUP}}}]}}"#).as_bytes()).unwrap();
+        assert_eq!(json.containers[0].graduations_ml, None);
+        let written = serde_json::to_string(&json).unwrap();
+        assert!(!written.contains("graduations_ml"), "{written}");
+    }
+
+    #[test]
+    fn bad_graduations_are_refused_naming_the_field() {
+        let too_many = format!(
+            "[{}]",
+            (1..=101)
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+        let cases = [
+            ("[100, 0]", "mark 1 must be finite and > 0, not 0"),
+            ("[100, -5]", "mark 1 must be finite and > 0, not -5"),
+            (
+                "[100, 100]",
+                "marks must ascend: mark 1 (100) is not above mark 0 (100)",
+            ),
+            ("[200, 100]", "marks must ascend"),
+            (r#"{"every": 0}"#, "every must be finite and > 0, not 0"),
+            (r#"{"every": "50"}"#, "a list of volumes in mL"),
+            (r#""lots""#, "a list of volumes in mL"),
+            (too_many.as_str(), "at most 100 marks, not 101"),
+        ];
+        for (given, message) in cases {
+            check_invalid(&with_graduations(given), "containers[0].graduations_ml: ");
+            let Err(ParseError::Invalid(m)) = parse_scene(with_graduations(given).as_bytes())
+            else {
+                unreachable!()
+            };
+            assert!(m.contains(message), "{given}: {m:?} should say {message:?}");
+        }
     }
 
     #[test]

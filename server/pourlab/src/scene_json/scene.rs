@@ -104,6 +104,70 @@ pub struct ContainerJson {
     /// until air can get in, then glugs. Default `false`: liquid leaves freely.
     #[serde(default)]
     pub gas_tight_walls: bool,
+    /// Marks the viewer draws on the glass at the heights that hold these volumes upright:
+    /// a list (`[100, 200, 300]`) or a step (`{"every": 50}`). The model never reads them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub graduations_ml: Option<GraduationsJson>,
+}
+
+/// Most marks a list of graduations may give.
+pub const MAX_GRADUATIONS: usize = 100;
+
+/// A container's graduations (mL): the volumes to mark, or a step between marks from 0. Each
+/// volume is finite and above 0, a list strictly ascending and at most [`MAX_GRADUATIONS`]
+/// long. Marks above the container's capacity are not drawn.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged, try_from = "GraduationsShape")]
+pub enum GraduationsJson {
+    Marks(Vec<f64>),
+    Every { every: f64 },
+}
+
+/// What JSON can give before its numbers are checked.
+#[derive(Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a list of volumes in mL ([100, 200]) or a step ({\"every\": 50})"
+)]
+enum GraduationsShape {
+    Marks(Vec<f64>),
+    Every { every: f64 },
+}
+
+impl TryFrom<GraduationsShape> for GraduationsJson {
+    type Error = String;
+
+    fn try_from(shape: GraduationsShape) -> Result<GraduationsJson, String> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        match shape {
+            GraduationsShape::Every { every } if positive(every) => {
+                Ok(GraduationsJson::Every { every })
+            }
+            GraduationsShape::Every { every } => {
+                Err(format!("every must be finite and > 0, not {every}"))
+            }
+            GraduationsShape::Marks(marks) => {
+                if marks.len() > MAX_GRADUATIONS {
+                    return Err(format!(
+                        "at most {MAX_GRADUATIONS} marks, not {}",
+                        marks.len()
+                    ));
+                }
+                if let Some((i, v)) = marks.iter().enumerate().find(|(_, v)| !positive(**v)) {
+                    return Err(format!("mark {i} must be finite and > 0, not {v}"));
+                }
+                if let Some(i) = (1..marks.len()).find(|&i| marks[i] <= marks[i - 1]) {
+                    return Err(format!(
+                        "marks must ascend: mark {i} ({}) is not above mark {} ({})",
+                        marks[i],
+                        i - 1,
+                        marks[i - 1]
+                    ));
+                }
+                Ok(GraduationsJson::Marks(marks))
+            }
+        }
+    }
 }
 
 /// Why a scene file makes no world: a pose the JSON layer refuses, or a number the model
