@@ -111,7 +111,7 @@ export function makeGraduations(meshes, field) {
 
 /**
  * Pushes onto `out` the segments where the meshes' faces cross y = h, moved OUTSET_M out from
- * the section's centre; returns the section's point nearest +z (where the label goes), or null.
+ * the section's centre; returns the mark's end nearest +x (where the label goes), or null.
  */
 function markAt(meshes, h, out) {
   const segments = [];
@@ -147,7 +147,7 @@ function markAt(meshes, h, out) {
     const a = outward(p);
     const b = outward(q);
     out.push(a[0], h, a[1], b[0], h, b[1]);
-    for (const e of [a, b]) if (!front || e[1] > front.z) front = new THREE.Vector3(e[0], h, e[1]);
+    for (const e of [a, b]) if (!front || e[0] > front.x) front = new THREE.Vector3(e[0], h, e[1]);
   }
   return front;
 }
@@ -159,15 +159,20 @@ function label(ml, at) {
   c.height = 48;
   const g = c.getContext('2d');
   g.font = 'bold 30px sans-serif';
-  g.fillStyle = INK;
   g.textBaseline = 'middle';
-  g.fillText(`${Math.round(ml * 10) / 10}`, 4, 24);
+  const text = `${Math.round(ml * 10) / 10}`;
+  // A light halo keeps the figure legible over water and over the floor alike.
+  g.lineWidth = 6;
+  g.strokeStyle = 'rgba(255,255,255,0.85)';
+  g.strokeText(text, 6, 24);
+  g.fillStyle = INK;
+  g.fillText(text, 6, 24);
   const texture = new THREE.CanvasTexture(c);
   texture.colorSpace = THREE.SRGBColorSpace;
   const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: texture, transparent: true, depthWrite: false }));
   sprite.scale.set((LABEL_HEIGHT_M * c.width) / c.height, LABEL_HEIGHT_M, 1);
   sprite.center.set(0, 0.5);
-  sprite.position.copy(at).add(new THREE.Vector3(0.004, 0, 0.001));
+  sprite.position.copy(at).add(new THREE.Vector3(0.001, 0, 0));
   sprite.renderOrder = 4;
   return sprite;
 }
