@@ -4,7 +4,7 @@
 
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
-import { api, freePort, launch, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
+import { api, freePort, launch, openViewer, poll, shot, startServer, waitDrawing } from './helpers.mjs';
 
 let server;
 let browser;
