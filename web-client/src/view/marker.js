@@ -64,7 +64,8 @@ function collidable(spec) {
     for (const v of mesh.vertices) box.expandByPoint(local.fromArray(v));
   }
   box.expandByScalar(0.002);
-  return { walls: new Float32Array(walls), mouth: new Float32Array(mouth), box };
+  // What the marker says it lies on (made once: a display frame makes no strings).
+  return { walls: new Float32Array(walls), mouth: new Float32Array(mouth), box, wallName: spec.id, liquidName: `${spec.id} liquid` };
 }
 
 export class LandingMarker {
@@ -209,6 +210,7 @@ export class LandingMarker {
       if (c === held) continue;
       const view = containerViews[c];
       const record = state.containers[c];
+      const body = this.bodies[c];
       // Liquid surfaces come in the world at the latest frame's pose.
       if (record && record.concave) {
         for (let r = 0; r < record.regionCount; r++) {
@@ -217,21 +219,20 @@ export class LandingMarker {
           const f = hitFan(region.surface, region.surfaceCount, best);
           if (f !== null) {
             best = f;
-            on = `${view.spec.id} liquid`;
+            on = body.liquidName;
           }
         }
       } else if (record && record.volume_ml > 0) {
         const f = hitFan(record.surface, record.surfaceCount, best);
         if (f !== null) {
           best = f;
-          on = `${view.spec.id} liquid`;
+          on = body.liquidName;
         }
       }
       // Walls in the container's frame.
       inverse.copy(view.group.matrixWorld).invert();
       localA.copy(a).applyMatrix4(inverse);
       localB.copy(b).applyMatrix4(inverse);
-      const body = this.bodies[c];
       if (!segmentMeetsBox(localA, localB, body.box)) continue;
       const walls = body.walls;
       let wall = false;
@@ -244,7 +245,7 @@ export class LandingMarker {
         }
       }
       if (wall) {
-        on = view.spec.id;
+        on = body.wallName;
         hitPoint.lerpVectors(a, b, best);
         // Face the normal back along the path (a wall seen from either side).
         dir.copy(b).sub(a);

@@ -9,7 +9,9 @@ import { WATER, WATER_DEEP, WATER_SURFACE } from './palette.js';
 const GLASS_IOR = 1.5;
 const WATER_IOR = 1.33;
 /** Distance (m) over which light in water falls to the attenuation colour (high level). */
-const WATER_ATTENUATION_M = 0.045;
+const WATER_ATTENUATION_M = 0.05;
+/** What light in water tends to over WATER_ATTENUATION_M: a clear, saturated blue. */
+const WATER_ABSORBED = new THREE.Color(0x2f8fe6);
 /** Depth below the surface (m) at which the water is most of the way to WATER_DEEP. */
 const DEPTH_SCALE_M = 0.09;
 /** How far towards WATER_DEEP the deepest water goes. */
@@ -65,13 +67,13 @@ export function makeRimMaterial(settings, movable) {
 export function makeLiquidMaterial(settings, clipPlane, thickness) {
   const material = settings.transmission
     ? new THREE.MeshPhysicalMaterial({
-        color: 0xd6ebff,
+        color: 0xc4e2ff,
         metalness: 0,
         roughness: 0.04,
         transmission: 1,
         thickness,
         ior: WATER_IOR,
-        attenuationColor: WATER,
+        attenuationColor: WATER_ABSORBED,
         attenuationDistance: WATER_ATTENUATION_M,
         specularIntensity: 1,
         side: THREE.DoubleSide,

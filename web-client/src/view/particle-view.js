@@ -42,6 +42,11 @@ export class ParticleView {
     this.stream.setDropletSize(Math.min(Math.max(diameter, MIN_DROPLET_M), MAX_DROPLET_M));
   }
 
+  /** The direction towards the light that the droplets' shadows fall from. */
+  setLightDirection(direction) {
+    this.stream.setLightDirection(direction);
+  }
+
   /** Pixels that one metre covers at one metre's distance, and the drawing buffer's size. */
   setScreen(pointScale, width, height) {
     this.stream.setScreen(pointScale, width, height);

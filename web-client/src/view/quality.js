@@ -1,7 +1,8 @@
 // Picture quality: the levels a page can draw at and what each draws, which one a page starts
-// at, and, at low quality, the resolution traded for frame rate. Owns the display-rate measure
-// (frames a second over ~1 s windows). It changes only the renderer's pixel ratio; the stage,
-// the materials and the views read a level's settings (`QUALITY_LEVELS`) and draw accordingly.
+// at, when a guessed level steps down, and, at low quality, the resolution traded for frame
+// rate. Owns the display-rate measure (frames a second over ~1 s windows). It changes only the
+// renderer's pixel ratio; the stage, the materials and the views read a level's settings
+// (`QUALITY_LEVELS`) and draw accordingly, and the view rebuilds when the level steps down.
 
 /** A pixel ratio step when trading resolution for frame rate. */
 const PIXEL_RATIO_STEP = 0.125;
@@ -10,6 +11,18 @@ const MAX_LOW_PIXEL_RATIO = 1;
 /** Below this display rate a low-quality page lowers its resolution; above the next, raises it. */
 const SLOW_FPS = 20;
 const FAST_FPS = 45;
+/** A guessed level drawing under this many frames a second for STEP_DOWN_WINDOWS windows in a row steps down. */
+export const STEP_DOWN_FPS = 24;
+export const STEP_DOWN_WINDOWS = 3;
+/** The level below each (a guessed level steps down to it when too slow). */
+const LOWER = { high: 'medium', medium: 'low' };
+
+/** What a display frame's tick asks of the view. */
+export const TICK_NONE = 0;
+/** The pixel ratio changed: resize the stage. */
+export const TICK_RESIZE = 1;
+/** The level stepped down (`tuner.quality`): rebuild the picture at it. */
+export const TICK_LOWER = 2;
 
 /**
  * What each level draws. `transmission`: glass and liquid refract and absorb what is behind
@@ -27,14 +40,14 @@ export const QUALITY_LEVELS = {
 };
 
 /**
- * 'high', 'medium' or 'low'. Software renderers (SwiftShader in headless Chromium, llvmpipe)
- * get 'low'; other GPUs 'high'. `?quality=high|medium|low` overrides the guess; an unknown
- * value is ignored.
+ * {quality, forced}: 'high', 'medium' or 'low'. Software renderers (SwiftShader in headless
+ * Chromium, llvmpipe) get 'low'; other GPUs 'high', which steps down while too slow.
+ * `?quality=high|medium|low` forces a level (it never steps down); an unknown value is ignored.
  */
 export function chooseQuality(search) {
   const asked = new URLSearchParams(search).get('quality');
-  if (asked && Object.hasOwn(QUALITY_LEVELS, asked)) return asked;
-  return isSoftwareRenderer() ? 'low' : 'high';
+  if (asked && Object.hasOwn(QUALITY_LEVELS, asked)) return { quality: asked, forced: true };
+  return { quality: isSoftwareRenderer() ? 'low' : 'high', forced: false };
 }
 
 /** The settings of level `quality` (see QUALITY_LEVELS). */
@@ -56,25 +69,41 @@ function isSoftwareRenderer() {
 }
 
 export class QualityTuner {
-  constructor({ quality, renderer }) {
+  /** `forced`: the level was asked for (`?quality=`), so it never steps down. */
+  constructor({ quality, forced, renderer }) {
+    this.quality = quality;
+    this.forced = forced;
     this.settings = qualitySettings(quality);
     this.renderer = renderer;
     /** Display frames a second, measured over the last full window (0 until then). */
     this.fps = 0;
     this.windowFrames = 0;
     this.windowStart = 0;
+    this.slowWindows = 0;
   }
 
-  /** Counts a display frame; returns true when it changed the pixel ratio (resize the stage). */
+  /** Counts a display frame; returns what the view must do (TICK_NONE, TICK_RESIZE, TICK_LOWER). */
   tick(now) {
     if (this.windowStart === 0) this.windowStart = now;
     this.windowFrames++;
     const elapsed = now - this.windowStart;
-    if (elapsed < 1000) return false;
+    if (elapsed < 1000) return TICK_NONE;
     this.fps = (this.windowFrames * 1000) / elapsed;
     this.windowFrames = 0;
     this.windowStart = now;
-    return this.adaptResolution();
+    if (this.stepDown()) return TICK_LOWER;
+    return this.adaptResolution() ? TICK_RESIZE : TICK_NONE;
+  }
+
+  /** A guessed level too slow for STEP_DOWN_WINDOWS windows in a row goes to the next lower one. */
+  stepDown() {
+    this.slowWindows = this.fps < STEP_DOWN_FPS ? this.slowWindows + 1 : 0;
+    const lower = LOWER[this.quality];
+    if (this.forced || !lower || this.slowWindows < STEP_DOWN_WINDOWS) return false;
+    this.quality = lower;
+    this.settings = qualitySettings(lower);
+    this.slowWindows = 0;
+    return true;
   }
 
   /** Adaptive levels trade resolution for frame rate (between 0.5 and their highest ratio). */

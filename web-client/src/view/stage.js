@@ -36,7 +36,8 @@ export class Stage {
 
     const scene = new THREE.Scene();
     scene.background = new THREE.Color(SKY);
-    if (settings.fog) scene.fog = new THREE.Fog(SKY, 4, 12);
+    this.fog = new THREE.Fog(SKY, 4, 12);
+    scene.fog = settings.fog ? this.fog : null;
     this.scene = scene;
     // A soft studio environment for reflections on glass, chrome and water.
     const pmrem = new THREE.PMREMGenerator(renderer);
@@ -49,7 +50,7 @@ export class Stage {
 
     this.sun = this.addLights();
     this.ground = makeGround(settings);
-    scene.add(this.ground);
+    scene.add(this.ground.group);
 
     /** Created by `createControls`, after the page's own pointer listeners (interaction.js). */
     this.controls = null;
@@ -94,12 +95,31 @@ export class Stage {
     return sun;
   }
 
+  /** Towards the key light from what it lights (shadows fall the other way). */
+  get lightDirection() {
+    return SUN_OFFSET;
+  }
+
   get groundY() {
-    return this.ground.position.y;
+    return this.ground.group.position.y;
   }
 
   set groundY(y) {
-    this.ground.position.y = y;
+    this.ground.group.position.y = y;
+  }
+
+  /**
+   * A lower quality level after the start (quality.js steps a guessed level down): shadow
+   * maps, fog, the floor's shading and the highest pixel ratio follow it; MSAA stays as the
+   * WebGL context was made.
+   */
+  applySettings(settings) {
+    this.renderer.shadowMap.enabled = settings.shadowMaps;
+    this.scene.fog = settings.fog ? this.fog : null;
+    const plane = this.ground.plane;
+    plane.material.dispose();
+    plane.material = groundMaterial(settings, this.ground.texture);
+    if (this.renderer.getPixelRatio() > settings.maxPixelRatio) this.renderer.setPixelRatio(settings.maxPixelRatio);
   }
 
   /** Fits the drawing buffer and the camera to the canvas, centred right of a side panel. */
@@ -151,10 +171,8 @@ export class Stage {
     } else {
       cam.lookAt(target);
     }
-    if (this.scene.fog) {
-      this.scene.fog.near = dist * 3;
-      this.scene.fog.far = dist * 12;
-    }
+    this.fog.near = dist * 3;
+    this.fog.far = dist * 12;
     const s = Math.max(0.6, radius * 2.5);
     const shadowCam = this.sun.shadow.camera;
     shadowCam.left = -s;
@@ -176,7 +194,7 @@ export class Stage {
   }
 }
 
-/** A floor of 40 cm tiles with lines every 10 cm. */
+/** A floor of 40 cm tiles with lines every 10 cm: {group, plane, texture}. */
 function makeGround(settings) {
   const group = new THREE.Group();
   const c = document.createElement('canvas');
@@ -201,15 +219,20 @@ function makeGround(settings) {
   tex.colorSpace = THREE.SRGBColorSpace;
   tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
   tex.repeat.set(GROUND_SIZE / 0.4, GROUND_SIZE / 0.4); // one tile = 40 cm, lines every 10 cm
-  tex.anisotropy = settings.physical ? 4 : 1;
-  // The floor fills most of the screen: on a software renderer its shading is most of the
-  // frame's cost, so the low level gives it the cheap Lambert model.
-  const material = settings.physical
-    ? new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 })
-    : new THREE.MeshLambertMaterial({ map: tex });
-  const plane = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE, GROUND_SIZE), material);
+  tex.anisotropy = 4;
+  const plane = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE, GROUND_SIZE), groundMaterial(settings, tex));
   plane.rotation.x = -Math.PI / 2;
   plane.receiveShadow = true;
   group.add(plane);
-  return group;
+  return { group, plane, texture: tex };
+}
+
+/**
+ * The floor fills most of the screen: on a software renderer its shading is most of the
+ * frame's cost, so the low level gives it the cheap Lambert model.
+ */
+function groundMaterial(settings, map) {
+  return settings.physical
+    ? new THREE.MeshStandardMaterial({ map, roughness: 0.92, metalness: 0 })
+    : new THREE.MeshLambertMaterial({ map });
 }

@@ -1,7 +1,9 @@
 // How falling liquid is drawn: each droplet as a capsule from where it was a moment ago to
 // where it is (a screen-facing quad per droplet, one instanced draw), so that droplets close
 // together merge into a continuous falling stream and lone ones read as drops; and the same
-// capsules flattened onto the floor as their shadow, a depth cue that needs no shadow map.
+// capsules flattened onto the floor as their shadow, a depth cue that needs no shadow map
+// (cast along the key light where shadow maps draw the containers' shadows, else straight
+// down like the containers' blobs).
 // Owns the instance buffers and the two meshes; particle-view.js fills the buffers.
 
 import * as THREE from 'three';
@@ -21,6 +23,7 @@ const vertexShader = /* glsl */ `
   uniform vec2 uViewport;
   uniform float uOnGround;
   uniform float uGroundY;
+  uniform vec3 uLightDir;
   varying vec2 vLocal;
   varying float vLength;
   varying vec2 vDir;
@@ -30,8 +33,9 @@ const vertexShader = /* glsl */ `
     vec3 tail = aTail;
     vHeight = head.y - uGroundY;
     if (uOnGround > 0.5) {
-      head.y = uGroundY;
-      tail.y = uGroundY;
+      // Along the light onto the floor.
+      head -= uLightDir * ((head.y - uGroundY) / uLightDir.y);
+      tail -= uLightDir * ((tail.y - uGroundY) / uLightDir.y);
     }
     vec4 mvHead = modelViewMatrix * vec4(head, 1.0);
     vec4 clipHead = projectionMatrix * mvHead;
@@ -104,6 +108,7 @@ export class Stream {
       uScale: { value: 500 },
       uViewport: { value: new THREE.Vector2(1, 1) },
       uGroundY: { value: 0 },
+      uLightDir: { value: new THREE.Vector3(0, 1, 0) },
     };
     this.uniforms = shared;
     const streamMaterial = new THREE.ShaderMaterial({
@@ -140,6 +145,11 @@ export class Stream {
   setScreen(pointScale, width, height) {
     this.uniforms.uScale.value = pointScale;
     this.uniforms.uViewport.value.set(width, height);
+  }
+
+  /** The direction towards the light the shadows fall from (normalised, pointing up). */
+  setLightDirection(direction) {
+    this.uniforms.uLightDir.value.copy(direction).normalize();
   }
 
   setGroundY(y) {

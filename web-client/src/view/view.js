@@ -1,7 +1,8 @@
-// The three.js picture of the world: puts together the stage, a view per container and per
-// tap, the droplets and the quality tuner, rebuilds them on each hello and draws a display
-// frame from the state. Everything a display frame touches is allocated when a hello arrives;
-// `update()` allocates nothing. It reads the state and never writes it.
+// The three.js picture of the world: puts together the stage, a view per container (with its
+// graduations) and per tap, the droplets, the puddles, the landing marker and the quality
+// tuner, rebuilds them on each hello and draws a display frame from the state. Everything a
+// display frame touches is allocated when a hello arrives; `update()` allocates nothing. It
+// reads the state and never writes it.
 
 import * as THREE from 'three';
 import { ContainerView, makeBlobTexture } from './container-view.js';
@@ -11,19 +12,22 @@ import { makeGraduations } from './graduations.js';
 import { LandingMarker } from './marker.js';
 import { ParticleView } from './particle-view.js';
 import { Puddles } from './puddle.js';
-import { chooseQuality, QualityTuner, qualitySettings } from './quality.js';
+import { chooseQuality, QualityTuner, qualitySettings, TICK_LOWER, TICK_RESIZE } from './quality.js';
 import { Stage } from './stage.js';
 import { TapView } from './tap-view.js';
+
+const STRAIGHT_UP = new THREE.Vector3(0, 1, 0);
 
 export class View {
   /** `panel`: the side panel's element, whose width the picture leaves free on wide windows. */
   constructor({ canvas, state, panel }) {
     this.state = state;
     this.canvas = canvas;
-    this.quality = chooseQuality(location.search);
-    this.settings = qualitySettings(this.quality);
+    const { quality, forced } = chooseQuality(location.search);
+    this.quality = quality;
+    this.settings = qualitySettings(quality);
     this.stage = new Stage({ canvas, settings: this.settings, panel });
-    this.tuner = new QualityTuner({ quality: this.quality, renderer: this.stage.renderer });
+    this.tuner = new QualityTuner({ quality, forced, renderer: this.stage.renderer });
     // Without shadow maps (software rendering, the cheaper levels), a soft blob under each
     // container shows where it is above the floor.
     this.blobTexture = this.settings.shadowMaps ? null : makeBlobTexture();
@@ -36,6 +40,7 @@ export class View {
 
     this.particles = new ParticleView();
     this.stage.scene.add(...this.particles.objects);
+    this.aimShadows();
     this.puddles = new Puddles(this.settings);
     this.stage.scene.add(this.puddles.group);
     this.marker = new LandingMarker();
@@ -46,9 +51,28 @@ export class View {
 
     this.sceneKey = '';
     this.needsFit = false;
+    /** The tuner stepped the level down; the view follows once this page holds nothing. */
+    this.lowerPending = false;
 
     this.resize();
     window.addEventListener('resize', () => this.resize());
+  }
+
+  /** With shadow maps, the droplets' shadows fall as the containers' do; else straight down. */
+  aimShadows() {
+    this.particles.setLightDirection(this.settings.shadowMaps ? this.stage.lightDirection : STRAIGHT_UP);
+  }
+
+  /** The tuner stepped the level down: the stage follows and the scene is built again at it. */
+  lowerQuality() {
+    this.lowerPending = false;
+    this.quality = this.tuner.quality;
+    this.settings = this.tuner.settings;
+    this.stage.applySettings(this.settings);
+    if (!this.settings.shadowMaps && !this.blobTexture) this.blobTexture = makeBlobTexture();
+    this.aimShadows();
+    if (this.state.hello) this.build(this.state.hello);
+    this.resize();
   }
 
   get camera() {
@@ -97,6 +121,7 @@ export class View {
       obj.traverse((o) => {
         if (o.geometry) o.geometry.dispose();
         if (o.material) o.material.dispose();
+        if (o.isSprite) o.material.map?.dispose(); // a graduation's label, made for its container
       });
     }
     const groundY = hello.ground_y ?? 0;
@@ -138,7 +163,11 @@ export class View {
   /** One display frame: interpolate poses, place droplets, render. Allocates nothing. */
   update(now) {
     const state = this.state;
-    if (this.tuner.tick(now)) this.resize();
+    const tick = this.tuner.tick(now);
+    if (tick === TICK_LOWER) this.lowerPending = true;
+    else if (tick === TICK_RESIZE) this.resize();
+    // Not while this page holds a container: the hold keeps the container view it grabbed.
+    if (this.lowerPending && !this.containers.some((c) => c.override)) this.lowerQuality();
     this.stage.updateControls();
     if (state.frames > 0) {
       const span = state.frameWall - state.prevFrameWall;
