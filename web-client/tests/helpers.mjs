@@ -132,11 +132,12 @@ export async function openViewer(browser, base, { token } = {}) {
 
 export const snapshot = (page) => page.evaluate(() => window.pourlab);
 
-export async function waitDrawing(page, minFrames = 10) {
+/** `timeout` (ms): how long a page may take to start (software rendering on a busy machine is slow). */
+export async function waitDrawing(page, minFrames = 10, timeout = 30000) {
   return poll('the viewer to connect and draw frames', async () => {
     const s = await snapshot(page);
     return s && s.connected && s.frames >= minFrames && s.framesDrawn >= 3 ? s : null;
-  }, { timeout: 30000 });
+  }, { timeout });
 }
 
 export function artifactsDir() {

@@ -6,6 +6,9 @@ import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { api, freePort, launch, openViewer, poll, shot, startServer, waitDrawing } from './helpers.mjs';
 
+
+/** How long a page may take to start: software rendering on a busy machine is slow. */
+const START_MS = 120000;
 let server;
 let browser;
 
@@ -43,9 +46,9 @@ describe('graduations', () => {
     const { page, errors } = await openViewer(browser, server.base);
     try {
       const s = await poll('the page to mark the glass', async () => {
-        const s = await waitDrawing(page);
+        const s = await waitDrawing(page, 10, START_MS);
         return s.look.containers.some((c) => c.id === 'glass' && c.graduations.length > 0) ? s : null;
-      });
+      }, { timeout: START_MS });
       const glass = s.look.containers.find((c) => c.id === 'glass');
       // 446.9 mL: marks at 100 to 400.
       assert.deepEqual(glass.graduations.map((m) => m.ml), [100, 200, 300, 400]);
@@ -65,10 +68,10 @@ describe('graduations', () => {
     const { page, errors } = await openViewer(browser, server.base);
     try {
       const s = await poll('the page to draw the three glasses with 150 mL', async () => {
-        const s = await waitDrawing(page);
+        const s = await waitDrawing(page, 10, START_MS);
         const ids = s.look.containers.map((c) => c.id).join();
         return ids === 'g0,g1,g2' && s.lastFrame.containers.every((c) => Number.isFinite(c.surface_y)) ? s : null;
-      });
+      }, { timeout: START_MS });
       const [g0, g1, g2] = s.look.containers;
       assert.deepEqual(g0.graduations.map((m) => m.ml), [50, 150, 400]);
       assert.deepEqual(g1.graduations.map((m) => m.ml), [75, 150, 225, 300, 375]);

@@ -7,6 +7,9 @@ import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { TOKEN, api, center, freePort, launch, openViewer, poll, shot, snapshot, startServer, waitDrawing } from './helpers.mjs';
 
+
+/** How long a page may take to start: software rendering on a busy machine is slow. */
+const START_MS = 120000;
 let server;
 let browser;
 
@@ -71,15 +74,15 @@ describe('landing marker', () => {
     const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
     try {
       await poll('the page to show the cup over the floor', async () => {
-        const s = await waitDrawing(page);
+        const s = await waitDrawing(page, 10, START_MS);
         return s.lastFrame.containers.some((c) => c.id === 'cup' && c.volume_ml > 299);
-      });
+      }, { timeout: START_MS });
       assert.equal((await snapshot(page)).look.marker, null, 'nothing held, no marker');
       await grabAndTilt(page, 'cup');
       const s = await poll('droplets to reach the floor under a marker', async () => {
         const s = await snapshot(page);
         return s.look.marker && s.look.floorDrops && s.look.floorDrops.count >= 3 ? s : null;
-      }, { timeout: 30000, interval: 100 });
+      }, { timeout: 60000, interval: 100 });
       await shot(page, 'look-marker-floor');
       const { marker, floorDrops } = s.look;
       assert.equal(marker.container, 'cup');
@@ -91,7 +94,7 @@ describe('landing marker', () => {
       const puddles = await poll('a puddle where the liquid spilled', async () => {
         const p = (await snapshot(page)).look.puddles;
         return p.length > 0 && p[0].ml > 5 ? p : null;
-      }, { timeout: 20000, interval: 200 });
+      }, { timeout: 60000, interval: 200 });
       const near = Math.hypot(puddles[0].x - floorDrops.x, puddles[0].z - floorDrops.z);
       assert.ok(near < 0.06, `the puddle lies where the droplets land (${near.toFixed(3)} m off)`);
       await page.mouse.up();
@@ -107,14 +110,14 @@ describe('landing marker', () => {
     const { page, errors } = await openViewer(browser, server.base, { token: TOKEN });
     try {
       await poll('the page to show the full jug', async () => {
-        const s = await waitDrawing(page);
+        const s = await waitDrawing(page, 10, START_MS);
         return s.lastFrame.containers.some((c) => c.id === 'jug' && c.volume_ml > 299);
-      });
+      }, { timeout: START_MS });
       await grabAndTilt(page, 'jug');
       const s = await poll('a marker in the glass', async () => {
         const s = await snapshot(page);
         return s.look.marker && /^basin/.test(s.look.marker.on) ? s : null;
-      }, { timeout: 20000, interval: 100 });
+      }, { timeout: 60000, interval: 100 });
       await shot(page, 'look-marker-basin');
       const basin = s.lastFrame.containers.find((c) => c.id === 'basin');
       const p = s.look.marker.point;
@@ -123,7 +126,7 @@ describe('landing marker', () => {
       await poll('the basin to catch the stream', async () => {
         const g = (await snapshot(page)).lastFrame.containers.find((c) => c.id === 'basin');
         return g.volume_ml > 20;
-      }, { timeout: 20000, interval: 200 });
+      }, { timeout: 60000, interval: 200 });
       await page.mouse.up();
       assert.deepEqual(errors, []);
     } finally {

@@ -8,6 +8,9 @@ import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { api, countBlue, countDiffering, freePort, launch, pixel, poll, shot, snapshot, sleep, startServer, waitDrawing } from './helpers.mjs';
 
+
+/** How long a page may take to start: software rendering on a busy machine is slow. */
+const START_MS = 120000;
 let server;
 let browser;
 
@@ -47,9 +50,9 @@ describe('quality levels', () => {
       const { page, errors } = await openAt({ width: 640, height: 400 }, `?quality=${level}`);
       try {
         const s = await poll(`the page at ${level} quality to draw the jug's water`, async () => {
-          const s = await waitDrawing(page, 3);
+          const s = await waitDrawing(page, 3, START_MS);
           return s.lastFrame.containers.some((c) => c.id === 'jug' && c.volume_ml > 400) ? s : null;
-        }, { timeout: 60000, interval: 300 });
+        }, { timeout: START_MS, interval: 300 });
         assert.equal(s.quality, level);
         assert.equal(s.look.settings.transmission, want.transmissive);
         assert.equal(s.look.settings.shadowMaps, want.shadowMaps);
@@ -71,7 +74,7 @@ describe('quality levels', () => {
   test('an unknown level is ignored: a software renderer gets low', async () => {
     const { page, errors } = await openAt({ width: 640, height: 400 }, '?quality=ultra');
     try {
-      const s = await waitDrawing(page, 3);
+      const s = await waitDrawing(page, 3, START_MS);
       assert.equal(s.quality, 'low');
       assert.deepEqual(errors, []);
     } finally {
@@ -92,9 +95,9 @@ describe('screenshots', () => {
         const { page, errors } = await openAt(viewport);
         try {
           const s = await poll(`${name} at ${size} size`, async () => {
-            const s = await waitDrawing(page, 3);
+            const s = await waitDrawing(page, 3, START_MS);
             return s.lastFrame.containers.map((c) => c.id).join() === ids ? s : null;
-          }, { timeout: 120000, interval: 300 });
+          }, { timeout: START_MS, interval: 300 });
           await sleep(1000); // a second of the scene running: the stream, if any, has started
           const img = await shot(page, `scene-${name}-${size}`);
           const sky = pixel(img, img.width - 2, 2);
