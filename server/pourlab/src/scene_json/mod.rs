@@ -11,9 +11,7 @@ mod scene;
 mod shape;
 
 pub use pose::{PoseError, PoseFault, PoseJson, TiltJson};
-pub use scene::{
-    BuildError, ContainerJson, GraduationsJson, MAX_GRADUATIONS, OutflowJson, SceneJson, SourceJson,
-};
+pub use scene::{BuildError, ContainerJson, GraduationsJson, OutflowJson, SceneJson, SourceJson};
 pub use shape::{BoxJson, RegionJson, ShapeJson, WholeJson};
 
 use liquid::Scene;
