@@ -23,7 +23,7 @@ after(async () => {
   if (server) await server.stop();
 });
 
-/** A cup holding 300 mL high above an empty floor, and a glass far to the side. */
+/** A cup holding 1.2 L (a long pour) high above an empty floor, and a glass far to the side. */
 const OVER_THE_FLOOR = {
   particles_per_ml: 10,
   ground_y: 0,
@@ -32,9 +32,9 @@ const OVER_THE_FLOOR = {
     {
       id: 'cup',
       movable: true,
-      shape: { cylinder: { radius: 0.04, height: 0.1, segments: 24 } },
+      shape: { cylinder: { radius: 0.05, height: 0.16, segments: 24 } },
       pose: { position: [0.05, 0.25, 0] },
-      volume_ml: 300,
+      volume_ml: 1200,
     },
     { id: 'glass', shape: { cylinder: { radius: 0.04, height: 0.1, segments: 24 } }, pose: { position: [-0.25, 0, 0] } },
   ],
@@ -75,7 +75,7 @@ describe('landing marker', () => {
     try {
       await poll('the page to show the cup over the floor', async () => {
         const s = await waitDrawing(page, 10, START_MS);
-        return s.lastFrame.containers.some((c) => c.id === 'cup' && c.volume_ml > 299);
+        return s.lastFrame.containers.some((c) => c.id === 'cup' && c.volume_ml > 1199);
       }, { timeout: START_MS });
       assert.equal((await snapshot(page)).look.marker, null, 'nothing held, no marker');
       await grabAndTilt(page, 'cup');
@@ -88,7 +88,7 @@ describe('landing marker', () => {
       assert.equal(marker.container, 'cup');
       assert.equal(marker.on, 'floor');
       assert.ok(Math.abs(marker.point[1]) < 1e-6, `on the floor: ${marker.point}`);
-      assert.ok(marker.mouth[1] > 0.15, `the path starts at the tilted cup's mouth: ${marker.mouth}`);
+      assert.ok(marker.mouth[1] > 0.2, `the path starts at the tilted cup's mouth: ${marker.mouth}`);
       const miss = Math.hypot(marker.point[0] - floorDrops.x, marker.point[2] - floorDrops.z);
       assert.ok(miss < 0.02, `marker ${marker.point} is ${(miss * 100).toFixed(1)} cm from the droplets at the floor (${floorDrops.x}, ${floorDrops.z})`);
       const puddles = await poll('a puddle where the liquid spilled', async () => {
