@@ -11,7 +11,7 @@ const WATER_IOR = 1.33;
 /** Distance (m) over which light in water falls to the attenuation colour (high level). */
 const WATER_ATTENUATION_M = 0.05;
 /** What light in water tends to over WATER_ATTENUATION_M: a clear, saturated blue. */
-const WATER_ABSORBED = new THREE.Color(0x2f8fe6);
+const WATER_ABSORBED = new THREE.Color(0x1a86ee);
 /** Depth below the surface (m) at which the water is most of the way to WATER_DEEP. */
 const DEPTH_SCALE_M = 0.09;
 /** How far towards WATER_DEEP the deepest water goes. */
@@ -67,7 +67,7 @@ export function makeRimMaterial(settings, movable) {
 export function makeLiquidMaterial(settings, clipPlane, thickness) {
   const material = settings.transmission
     ? new THREE.MeshPhysicalMaterial({
-        color: 0xc4e2ff,
+        color: 0xa8d4ff,
         metalness: 0,
         roughness: 0.04,
         transmission: 1,

@@ -8,10 +8,10 @@ import { WATER } from './palette.js';
 /** At most this many separate marks; more spills join the nearest. */
 const MAX_PUDDLES = 12;
 /** The film's thickness (m): a mark's area is its volume over this. */
-const FILM_M = 0.003;
+const FILM_M = 0.005;
 /** Spills this close (m) to a mark join it. */
 const JOIN_M = 0.06;
-const MAX_RADIUS_M = 0.35;
+const MAX_RADIUS_M = 0.25;
 /** The marks lie this far (m) above the floor, above the shadow blobs. */
 const LIFT_M = 0.0008;
 /** The spilled index in the state's ledger (state.js LEDGER_FIELDS). */
