@@ -10,8 +10,11 @@ const GLASS_IOR = 1.5;
 const WATER_IOR = 1.33;
 /** Distance (m) over which light in water falls to the attenuation colour (high level). */
 const WATER_ATTENUATION_M = 0.05;
-/** What light in water tends to over WATER_ATTENUATION_M: a clear, saturated blue. */
-const WATER_ABSORBED = new THREE.Color(0x1a86ee);
+/**
+ * What light in water tends to over WATER_ATTENUATION_M: a clear blue, on the green side,
+ * because the filmic tone mapping turns a deep saturated blue violet.
+ */
+const WATER_ABSORBED = new THREE.Color(0x22a6e6);
 /** Depth below the surface (m) at which the water is most of the way to WATER_DEEP. */
 const DEPTH_SCALE_M = 0.09;
 /** How far towards WATER_DEEP the deepest water goes. */
@@ -67,7 +70,7 @@ export function makeRimMaterial(settings, movable) {
 export function makeLiquidMaterial(settings, clipPlane, thickness) {
   const material = settings.transmission
     ? new THREE.MeshPhysicalMaterial({
-        color: 0xa8d4ff,
+        color: 0xb4e4ff,
         metalness: 0,
         roughness: 0.04,
         transmission: 1,
