@@ -132,6 +132,7 @@ export async function openViewer(browser, base, { token } = {}) {
 
 export const snapshot = (page) => page.evaluate(() => window.pourlab);
 
+/** `timeout` (ms): how long a page may take to start (software rendering on a busy machine is slow). */
 export async function waitDrawing(page, minFrames = 10, timeout = 30000) {
   return poll('the viewer to connect and draw frames', async () => {
     const s = await snapshot(page);

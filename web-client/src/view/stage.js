@@ -17,24 +17,27 @@ const GROUND_SIZE = 8;
 const SIDE_PANEL_MIN_WIDTH = 700;
 
 export class Stage {
-  /** `panel`: the element whose width the picture leaves free on the left (wide windows). */
-  constructor({ canvas, quality, panel }) {
+  /**
+   * `settings`: the quality level's (quality.js). `panel`: the element whose width the picture
+   * leaves free on the left (wide windows).
+   */
+  constructor({ canvas, settings, panel }) {
     this.canvas = canvas;
     this.panel = panel;
-    const high = quality !== 'low';
-    const renderer = new THREE.WebGLRenderer({ canvas, antialias: high, powerPreference: 'high-performance' });
-    renderer.setPixelRatio(high ? Math.min(window.devicePixelRatio || 1, 2) : 1);
+    const renderer = new THREE.WebGLRenderer({ canvas, antialias: settings.antialias, powerPreference: 'high-performance' });
+    renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, settings.maxPixelRatio));
     renderer.localClippingEnabled = true;
     renderer.outputColorSpace = THREE.SRGBColorSpace;
     renderer.toneMapping = THREE.ACESFilmicToneMapping;
     renderer.toneMappingExposure = 1.05;
-    renderer.shadowMap.enabled = high;
+    renderer.shadowMap.enabled = settings.shadowMaps;
     renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer = renderer;
 
     const scene = new THREE.Scene();
     scene.background = new THREE.Color(SKY);
-    if (high) scene.fog = new THREE.Fog(SKY, 4, 12);
+    this.fog = new THREE.Fog(SKY, 4, 12);
+    scene.fog = settings.fog ? this.fog : null;
     this.scene = scene;
     // A soft studio environment for reflections on glass, chrome and water.
     const pmrem = new THREE.PMREMGenerator(renderer);
@@ -46,13 +49,15 @@ export class Stage {
     this.camera.position.set(0.6, 0.55, 1.1);
 
     this.sun = this.addLights();
-    this.ground = makeGround(quality);
-    scene.add(this.ground);
+    this.ground = makeGround(settings);
+    scene.add(this.ground.group);
 
     /** Created by `createControls`, after the page's own pointer listeners (interaction.js). */
     this.controls = null;
     /** Pixels that one metre covers at one metre's distance (droplet sizes); set by `resize`. */
     this.pointScale = 500;
+    /** The drawing buffer's size in pixels; set by `resize`. */
+    this.drawingBufferSize = new THREE.Vector2(1, 1);
   }
 
   createControls() {
@@ -90,12 +95,31 @@ export class Stage {
     return sun;
   }
 
+  /** Towards the key light from what it lights (shadows fall the other way). */
+  get lightDirection() {
+    return SUN_OFFSET;
+  }
+
   get groundY() {
-    return this.ground.position.y;
+    return this.ground.group.position.y;
   }
 
   set groundY(y) {
-    this.ground.position.y = y;
+    this.ground.group.position.y = y;
+  }
+
+  /**
+   * A lower quality level after the start (quality.js steps a guessed level down): shadow
+   * maps, fog, the floor's shading and the highest pixel ratio follow it; MSAA stays as the
+   * WebGL context was made.
+   */
+  applySettings(settings) {
+    this.renderer.shadowMap.enabled = settings.shadowMaps;
+    this.scene.fog = settings.fog ? this.fog : null;
+    const plane = this.ground.plane;
+    plane.material.dispose();
+    plane.material = groundMaterial(settings, this.ground.texture);
+    if (this.renderer.getPixelRatio() > settings.maxPixelRatio) this.renderer.setPixelRatio(settings.maxPixelRatio);
   }
 
   /** Fits the drawing buffer and the camera to the canvas, centred right of a side panel. */
@@ -108,6 +132,7 @@ export class Stage {
     const free = this.panel && w > SIDE_PANEL_MIN_WIDTH ? this.panel.offsetWidth + 12 : 0;
     this.camera.setViewOffset(w, h, -free / 2, 0, w, h);
     this.camera.updateProjectionMatrix();
+    this.renderer.getDrawingBufferSize(this.drawingBufferSize);
     const px = h * this.renderer.getPixelRatio();
     this.pointScale = px / (2 * Math.tan((this.camera.fov * Math.PI) / 360));
   }
@@ -146,10 +171,8 @@ export class Stage {
     } else {
       cam.lookAt(target);
     }
-    if (this.scene.fog) {
-      this.scene.fog.near = dist * 3;
-      this.scene.fog.far = dist * 12;
-    }
+    this.fog.near = dist * 3;
+    this.fog.far = dist * 12;
     const s = Math.max(0.6, radius * 2.5);
     const shadowCam = this.sun.shadow.camera;
     shadowCam.left = -s;
@@ -171,8 +194,8 @@ export class Stage {
   }
 }
 
-/** A floor of 40 cm tiles with lines every 10 cm. */
-function makeGround(quality) {
+/** A floor of 40 cm tiles with lines every 10 cm: {group, plane, texture}. */
+function makeGround(settings) {
   const group = new THREE.Group();
   const c = document.createElement('canvas');
   c.width = c.height = 256;
@@ -196,16 +219,20 @@ function makeGround(quality) {
   tex.colorSpace = THREE.SRGBColorSpace;
   tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
   tex.repeat.set(GROUND_SIZE / 0.4, GROUND_SIZE / 0.4); // one tile = 40 cm, lines every 10 cm
-  tex.anisotropy = quality === 'low' ? 1 : 4;
-  // The floor fills most of the screen: on a software renderer its shading is most of the
-  // frame's cost, so it gets the cheap Lambert model there.
-  const material =
-    quality === 'low'
-      ? new THREE.MeshLambertMaterial({ map: tex })
-      : new THREE.MeshStandardMaterial({ map: tex, roughness: 0.92, metalness: 0 });
-  const plane = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE, GROUND_SIZE), material);
+  tex.anisotropy = 4;
+  const plane = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE, GROUND_SIZE), groundMaterial(settings, tex));
   plane.rotation.x = -Math.PI / 2;
   plane.receiveShadow = true;
   group.add(plane);
-  return group;
+  return { group, plane, texture: tex };
+}
+
+/**
+ * The floor fills most of the screen: on a software renderer its shading is most of the
+ * frame's cost, so the low level gives it the cheap Lambert model.
+ */
+function groundMaterial(settings, map) {
+  return settings.physical
+    ? new THREE.MeshStandardMaterial({ map, roughness: 0.92, metalness: 0 })
+    : new THREE.MeshLambertMaterial({ map });
 }
