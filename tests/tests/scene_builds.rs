@@ -11,19 +11,22 @@ use pourlab_e2e::temp::TempDir;
 use pourlab_e2e::wait::eventually;
 use serde_json::{Value, json};
 
-/// A curved lathe of 16 profile points × 256 segments: 8,192 faces, the default budget,
-/// and among the slowest shapes a face (its level tables must be swept finely): seconds in
-/// a release build, far longer in a debug one.
+/// A curved lathe of 64 profile points × 256 segments: 32,768 faces, over the exact kernel's
+/// face limit, so its level tables must be swept finely: seconds in a release build, far
+/// longer in a debug one. Within the budget of the server that test starts.
 fn slow_scene() -> Value {
-    let profile: Vec<[f64; 2]> = (0..16)
+    let profile: Vec<[f64; 2]> = (0..64)
         .map(|k| {
-            let a = 0.1 + 1.4 * f64::from(k) / 16.0;
-            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 16.0]
+            let a = 0.1 + 1.4 * f64::from(k) / 64.0;
+            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 64.0]
         })
         .collect();
     json!({"containers": [{"id": "vase", "shape": {"lathe": {"profile": profile, "segments": 256}},
         "pose": {"position": [0, 0, 0]}}]})
 }
+
+/// A budget that lets `slow_scene` in.
+const SLOW_SCENE_BUDGET: &str = "40000";
 
 fn cups(segments: &[u32]) -> Value {
     let containers: Vec<Value> = segments
@@ -41,7 +44,14 @@ fn cups(segments: &[u32]) -> Value {
 async fn a_build_runs_beside_the_world_one_at_a_time_and_sigterm_cancels_it() {
     let data = TempDir::new("builds");
     let data_dir = data.path().to_str().unwrap().to_string();
-    let server = Pourlab::start(&["--data", &data_dir, "--record", "session.jsonl"]);
+    let server = Pourlab::start(&[
+        "--data",
+        &data_dir,
+        "--record",
+        "session.jsonl",
+        "--max-scene-faces",
+        SLOW_SCENE_BUDGET,
+    ]);
     let mut viewer = client::connect(&server.ws_url(None)).await;
     hello(&mut viewer).await;
 

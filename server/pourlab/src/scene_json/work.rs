@@ -12,11 +12,12 @@ use liquid::{BoxRegion, MAX_REGIONS};
 use super::scene::SceneJson;
 use super::shape::ShapeJson;
 
-/// The default budget of a scene's work, in faces: 64 cups of 32 segments, two of 1,024 (a
-/// fraction of a second in a release build), or one curved lathe of 16 profile points × 256
-/// segments, whose level tables must be swept finely (seconds: about the most a face costs).
-/// See docs/benchmarks.md, "Scene builds".
-pub const DEFAULT_MAX_SCENE_FACES: usize = 1 << 13;
+/// The default budget of a scene's work, in faces: the exact level kernel's face limit, so
+/// that no region of a scene within it needs level tables and its build is the kernel's
+/// preparation (a fraction of a second in a release build: a 16,384-face curved lathe in about
+/// 0.2 s). A region over the limit sweeps tables, seconds to minutes: a server that wants such
+/// scenes raises the budget. See docs/benchmarks.md, "Scene builds".
+pub const DEFAULT_MAX_SCENE_FACES: usize = liquid::geometry::EXACT_FACE_LIMIT;
 
 /// A scene whose faces are over the budget: `field` is the parameter of the container at
 /// which the sum crosses it.
