@@ -230,8 +230,133 @@ fn faces_and_regions(scene: &Scene) -> (usize, usize) {
     (faces, tree.len())
 }
 
+/// A tap 5 m up beside a cup at rest, at the rate that keeps `target` particles in the air.
+fn particles_beside_cup(target: f64) -> Scene {
+    // A 5 m fall takes ~1.01 s.
+    let fall_time = (2.0 * 5.0 / 9.81f64).sqrt();
+    Scene {
+        containers: vec![small_cup("cup", DVec3::new(1.0, 0.0, 0.0), true)],
+        sources: vec![tap(DVec3::new(0.0, 5.0, 0.0), target / (10.0 * fall_time))],
+        ground_y: 0.0,
+        ..Scene::default()
+    }
+}
+
+/// What a goal row measures, read off one timed run.
+#[derive(Clone, Copy)]
+enum Metric {
+    StepsPerSecond,
+    MicrosPerStep,
+}
+
+/// One row of the goals table: a scene, how it is driven and timed, and the goal.
+struct Row {
+    name: &'static str,
+    scene: fn() -> Scene,
+    /// The container that `drive` tilts, if any.
+    moving: Option<usize>,
+    warm_up: usize,
+    metric: Metric,
+    /// The goal, in the metric's unit: at least this many steps/s, or at most this many µs.
+    goal: f64,
+}
+
+/// 100,000 particles in the air beside a cup at rest (the "scaling with particles" scene).
+fn hundred_thousand_in_flight() -> Scene {
+    particles_beside_cup(100_000.0)
+}
+
+fn hundred_cups() -> Scene {
+    cup_grid(100)
+}
+
+/// The goals of issue 13, one row each; a new goal is one more entry.
+fn rows() -> Vec<Row> {
+    vec![
+        Row {
+            name: "thesis scene: 1 mL/step, N = 10, fixed + moving cup",
+            scene: thesis_scene,
+            moving: Some(1),
+            warm_up: 2_000,
+            metric: Metric::StepsPerSecond,
+            goal: 200_000.0,
+        },
+        Row {
+            name: "100,000 particles in flight beside a cup at rest",
+            scene: hundred_thousand_in_flight,
+            moving: None,
+            warm_up: 1_100,
+            metric: Metric::MicrosPerStep,
+            goal: 20.0,
+        },
+        Row {
+            name: "100 cups, one tilting, a 10 mL/s tap",
+            scene: hundred_cups,
+            moving: Some(0),
+            warm_up: 1_000,
+            metric: Metric::MicrosPerStep,
+            goal: 10.0,
+        },
+        Row {
+            name: "fixed flask + moving 16-segment bottle, 1 mL/step",
+            scene: flask_and_bottle_scene,
+            moving: Some(1),
+            warm_up: 2_000,
+            metric: Metric::StepsPerSecond,
+            goal: 50_000.0,
+        },
+    ]
+}
+
+fn goals_table(duration: Duration, filter: Option<&str>) {
+    println!("## Goals (issue 13), this run\n");
+    println!("| what | now | goal | met | particles in flight |");
+    println!("|---|---|---|---|---|");
+    for row in rows() {
+        if filter.is_some_and(|f| !row.name.contains(f)) {
+            continue;
+        }
+        let (rate, particles) = steps_per_second(&(row.scene)(), row.warm_up, duration, row.moving);
+        let (now, goal, met) = match row.metric {
+            Metric::StepsPerSecond => (
+                format!("{rate:.0} steps/s"),
+                format!("≥ {:.0} steps/s", row.goal),
+                rate >= row.goal,
+            ),
+            Metric::MicrosPerStep => {
+                let micros = 1e6 / rate;
+                (
+                    format!("{micros:.2} µs/step"),
+                    format!("≤ {:.0} µs/step", row.goal),
+                    micros <= row.goal,
+                )
+            }
+        };
+        let met = if met { "yes" } else { "no" };
+        println!("| {} | {now} | {goal} | {met} | {particles} |", row.name);
+    }
+}
+
+/// `cargo bench -p liquid --bench world_step [-- WORDS]`: with words, only the goal rows whose
+/// name contains them (for profiling one scene), and none of the other tables.
 fn main() {
     let duration = Duration::from_millis(1_500);
+    let filter: Option<String> = {
+        let words: Vec<String> = std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with("--"))
+            .collect();
+        (!words.is_empty()).then(|| words.join(" "))
+    };
+    goals_table(duration, filter.as_deref());
+    if filter.is_some() {
+        return;
+    }
+    println!();
+    other_tables(duration);
+}
+
+fn other_tables(duration: Duration) {
     println!("## The thesis's scenes (sections 4-5), one run\n");
     println!("| scene | regions | faces per container | steps/s | particles in flight | thesis |");
     println!("|---|---|---|---|---|---|");
@@ -281,14 +406,7 @@ fn main() {
     println!("| particles in flight | steps/s | µs per step | ns per particle-step |");
     println!("|---|---|---|---|");
     for target in [1_000.0, 10_000.0, 100_000.0] {
-        // A 5 m fall takes ~1.01 s: the rate that keeps `target` particles in the air.
-        let fall_time = (2.0 * 5.0 / 9.81f64).sqrt();
-        let scene = Scene {
-            containers: vec![small_cup("cup", DVec3::new(1.0, 0.0, 0.0), true)],
-            sources: vec![tap(DVec3::new(0.0, 5.0, 0.0), target / (10.0 * fall_time))],
-            ground_y: 0.0,
-            ..Scene::default()
-        };
+        let scene = particles_beside_cup(target);
         let (rate, particles) = steps_per_second(&scene, 1_100, duration, None);
         let micros = 1e6 / rate;
         println!(

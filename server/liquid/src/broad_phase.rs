@@ -1,6 +1,6 @@
 //! Which containers a particle's path over a step can reach: a uniform grid over the ground
 //! plane (x, z), rebuilt each step from the containers' swept boxes by a counting sort into
-//! preallocated buffers. A particle is tested in detail only against the containers in the
+//! preallocated buffers, when a box changed. A particle is tested in detail only against the containers in the
 //! cells its path touches, so the cost grows with particles plus containers, not with their
 //! product. Owns the grid; knows nothing of capture.
 
@@ -42,8 +42,16 @@ impl Grid {
         }
     }
 
-    pub(crate) fn set_box(&mut self, container: usize, min: DVec3, max: DVec3) {
+    /// Sets a container's box for this step; returns whether it changed.
+    pub(crate) fn set_box(&mut self, container: usize, min: DVec3, max: DVec3) -> bool {
+        let changed = self.boxes[container] != (min, max);
         self.boxes[container] = (min, max);
+        changed
+    }
+
+    /// Container `container`'s box for this step.
+    pub(crate) fn box_of(&self, container: usize) -> (DVec3, DVec3) {
+        self.boxes[container]
     }
 
     /// Rebuilds the cells once every box has been set for this step.

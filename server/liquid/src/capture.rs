@@ -3,16 +3,21 @@
 //! each container's moving frame, so fast tilts and fast streams cannot tunnel. A path on a
 //! face's plane is decided as one just outside it (`Cavity::segment_entry`): the boundary,
 //! and the mouth's rim, are outside.
-//! Volumes change only by whole particles here. Takes the containers, the flight, the broad
-//! phase's grid, the report and the physics, nothing else of the world.
+//! Volumes change only by whole particles here. Which particles a step tests is
+//! `scheduling`'s answer (or every particle, for the direct check); each is tested the same
+//! way, in falling index order, and scheduled again when it stays in flight. Takes the
+//! containers and their hulls, the flight, the broad phase's grid, the report and the
+//! physics, nothing else of the world.
 
 use crate::broad_phase::Grid;
 use crate::container::Container;
-use crate::flight::Flight;
+use crate::flight::{Flight, ParticleCheck};
 use crate::geometry::Sphere;
+use crate::hull::Hull;
 use crate::particles::NO_ORIGIN;
 use crate::physics::Physics;
 use crate::report::StepReport;
+use crate::scheduling::{self, StepClock};
 use glam::DVec3;
 
 /// How long a particle poured out of a container is ignored by that container's mouth. It
@@ -53,8 +58,10 @@ struct WallHit {
     face: u32,
 }
 
-/// Each container's world box swept over the step, into the broad phase.
-fn fill_grid(containers: &[Container], grid: &mut Grid) {
+/// Each container's world box swept over the step, into the broad phase (rebuilt only when a
+/// box changed: containers at rest keep theirs).
+pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
+    let mut changed = false;
     for (c, container) in containers.iter().enumerate() {
         let before = Sphere {
             center: container
@@ -64,9 +71,11 @@ fn fill_grid(containers: &[Container], grid: &mut Grid) {
         };
         let (a_min, a_max) = sphere_box(before);
         let (b_min, b_max) = sphere_box(container.derived.sphere);
-        grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
+        changed |= grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
     }
-    grid.rebuild();
+    if changed {
+        grid.rebuild();
+    }
 }
 
 /// The first face the particle's path crosses among the containers near it, tested in each
@@ -131,58 +140,109 @@ fn first_hit(
     best.map(|(_, hit)| hit)
 }
 
-/// Advances every particle from `start` to `end`; returns how many landed (spilled).
+/// The parts of the world a step's particle tests read.
+pub(crate) struct Scene<'a> {
+    pub hulls: &'a [Hull],
+    pub physics: &'a Physics,
+    pub check: ParticleCheck,
+}
+
+/// Advances the particles the step must test (every one, for `ParticleCheck::EveryParticle`)
+/// over the step; returns how many landed (spilled). The grid must hold this step's boxes.
 pub(crate) fn advance_particles(
     containers: &mut [Container],
     flight: &mut Flight,
     grid: &mut Grid,
     report: &mut StepReport,
-    physics: &Physics,
-    start: f64,
-    end: f64,
+    scene: Scene<'_>,
+    clock: StepClock,
 ) -> u64 {
-    fill_grid(containers, grid);
-    let gravity = physics.gravity;
-    let per_particle_ml = 1.0 / physics.particles_per_ml;
+    let Scene {
+        hulls,
+        physics,
+        check,
+    } = scene;
+    flight.touched.clear();
+    match check {
+        ParticleCheck::Events => {
+            scheduling::take_due(flight, clock, report);
+            scheduling::take_near_moved(flight, containers, hulls, grid, report, physics, clock);
+        }
+        ParticleCheck::EveryParticle => {
+            for i in 0..flight.particles.len() {
+                flight.touch(i, clock.step);
+            }
+        }
+    }
+    // Falling index order: a particle removed takes the last one's index, which is then
+    // behind the rest of the list.
+    flight.touched.sort_unstable_by(|a, b| b.cmp(a));
+    report.particles_touched += flight.touched.len() as u64;
+    let next = clock.next(physics.dt);
     let mut spilled = 0;
-    let mut i = 0;
-    while i < flight.particles.len() {
-        let particles = &flight.particles;
-        let from_time = start.max(particles.t0[i]);
-        let a = particles.position_at(i, from_time, gravity);
-        let mut b = particles.position_at(i, end, gravity);
-        // Liquid just poured from a container is not taken back by its mouth (2.19), but its
-        // walls still hold: skipping the whole container let poured liquid fall through a
-        // wall beneath the mouth (a flask's bulb) and join the liquid inside.
-        let closed_mouth = if end - particles.t0[i] < RECAPTURE_GRACE_S {
-            particles.origin[i]
-        } else {
-            NO_ORIGIN
-        };
-        let tests = &mut report.narrow_phase_tests;
-        match first_hit(containers, grid, tests, (a, b), closed_mouth) {
-            Some(Hit::Mouth { container }) => {
-                let into = &mut containers[container];
-                into.add_ml(into.mouth_region(), per_particle_ml);
-                flight.capture(i, container as u32);
-                continue;
+    for k in 0..flight.touched.len() {
+        let i = flight.touched[k] as usize;
+        match advance_one(containers, flight, grid, report, physics, i, clock) {
+            Fate::Gone => {}
+            Fate::Landed => spilled += 1,
+            Fate::Flying => {
+                scheduling::schedule(flight, i, containers, hulls, grid, physics, next);
             }
-            Some(Hit::Wall(hit)) => {
-                let container = &containers[hit.container];
-                deflect(container, flight, physics, i, &hit, (from_time, end));
-                report.deflections += 1;
-                b = flight.particles.p0[i];
-            }
-            None => {}
         }
-        if b.y < physics.ground_y {
-            flight.land(i);
-            spilled += 1;
-            continue;
-        }
-        i += 1;
     }
     spilled
+}
+
+enum Fate {
+    Gone,
+    Landed,
+    Flying,
+}
+
+/// Tests particle `i`'s path over the step against the containers near it and the ground.
+fn advance_one(
+    containers: &mut [Container],
+    flight: &mut Flight,
+    grid: &mut Grid,
+    report: &mut StepReport,
+    physics: &Physics,
+    i: usize,
+    StepClock { start, end, .. }: StepClock,
+) -> Fate {
+    let gravity = physics.gravity;
+    let particles = &flight.particles;
+    let from_time = start.max(particles.t0[i]);
+    let a = particles.position_at(i, from_time, gravity);
+    let mut b = particles.position_at(i, end, gravity);
+    // Liquid just poured from a container is not taken back by its mouth (2.19), but its
+    // walls still hold: skipping the whole container let poured liquid fall through a
+    // wall beneath the mouth (a flask's bulb) and join the liquid inside.
+    let closed_mouth = if end - particles.t0[i] < RECAPTURE_GRACE_S {
+        particles.origin[i]
+    } else {
+        NO_ORIGIN
+    };
+    let tests = &mut report.narrow_phase_tests;
+    match first_hit(containers, grid, tests, (a, b), closed_mouth) {
+        Some(Hit::Mouth { container }) => {
+            let into = &mut containers[container];
+            into.add_ml(into.mouth_region(), 1.0 / physics.particles_per_ml);
+            flight.capture(i, container as u32);
+            return Fate::Gone;
+        }
+        Some(Hit::Wall(hit)) => {
+            let container = &containers[hit.container];
+            deflect(container, flight, physics, i, &hit, (from_time, end));
+            report.deflections += 1;
+            b = flight.particles.p0[i];
+        }
+        None => {}
+    }
+    if b.y < physics.ground_y {
+        flight.land(i);
+        return Fate::Landed;
+    }
+    Fate::Flying
 }
 
 /// A particle that strikes an outer wall stops there and slides off: it restarts at the point

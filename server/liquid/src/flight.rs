@@ -1,16 +1,31 @@
-//! Liquid in flight: the particle store, the events of the current step and the next
-//! particle id. Every change to a particle goes with its event here, so that viewers that
-//! draw particles from their parabolas see every change. Owns the bound on particles in
-//! flight; knows nothing of containers or sources.
+//! Liquid in flight: the particle store, the events of the current step, the next particle id,
+//! and beside the store each particle's next event (`due_queue`), its filed path (`tracks`)
+//! and whether the current step tests it. Every change to a particle goes with its event here,
+//! so that viewers that draw particles from their parabolas see every change, and the store
+//! and what stands beside it move together. Owns the bound on particles in flight; knows
+//! nothing of containers or sources (when a particle is due is `scheduling`'s business).
 
+use crate::due_queue::DueQueue;
 use crate::events::ParticleEvent;
 use crate::particles::Particles;
+use crate::tracks::Tracks;
 use glam::DVec3;
 
 /// The default bound on particles in flight, beyond which sources pause and pouring waits: a
 /// bound on memory that no classroom scene reaches (a 100 mL/s tap at N = 10 fills it in
 /// 2,000 s of free fall). `World::set_max_particles` lowers it (tests reach it that way).
 pub const MAX_PARTICLES: usize = 2_000_000;
+
+/// Which particles a step tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ParticleCheck {
+    /// Those due in the step and those near a container that moved in it (the world's way).
+    #[default]
+    Events,
+    /// Every particle in flight, every step: the direct check the event-driven one must match
+    /// event for event, kept as the tests' oracle and the benchmarks' baseline.
+    EveryParticle,
+}
 
 #[derive(Debug)]
 pub(crate) struct Flight {
@@ -20,16 +35,60 @@ pub(crate) struct Flight {
     next_id: u64,
     /// The bound on particles in flight (`MAX_PARTICLES` unless the world was given another).
     max_particles: usize,
+    /// Each particle's next event.
+    pub due: DueQueue,
+    /// Each particle's coming path, by column.
+    pub tracks: Tracks,
+    column: f64,
+    /// The step (plus one) in which each particle was last taken into the list to test.
+    touched_in: Vec<u64>,
+    /// The current step's particles to test.
+    pub touched: Vec<u32>,
+    /// Particles found near a moved container, before they are sorted out.
+    pub candidates: Vec<u32>,
+    /// Particles from this index on were spawned since the last scheduling.
+    pub unscheduled_from: usize,
 }
 
 impl Flight {
-    pub(crate) fn new() -> Flight {
+    /// `column` is the side (m) of the columns paths are filed under: about a container's
+    /// size, so that a moved container looks at a few.
+    pub(crate) fn new(column: f64) -> Flight {
         Flight {
             particles: Particles::with_capacity(4096),
             events: Vec::with_capacity(1024),
             next_id: 0,
             max_particles: MAX_PARTICLES,
+            due: DueQueue::default(),
+            tracks: Tracks::new(column),
+            column,
+            touched_in: Vec::new(),
+            touched: Vec::with_capacity(1024),
+            candidates: Vec::with_capacity(1024),
+            unscheduled_from: 0,
         }
+    }
+
+    pub(crate) fn tracks_column(&self) -> f64 {
+        self.column
+    }
+
+    /// Particle `i` joins the list of particles step `step` tests.
+    pub(crate) fn touch(&mut self, i: usize, step: u64) {
+        self.touched_in[i] = step + 1;
+        self.touched.push(i as u32);
+    }
+
+    pub(crate) fn is_touched(&self, i: usize, step: u64) -> bool {
+        self.touched_in[i] == step + 1
+    }
+
+    /// The particles filed near the ground-plane box `lo..hi`, into `candidates`.
+    pub(crate) fn collect_near(&mut self, lo: DVec3, hi: DVec3) {
+        self.candidates.clear();
+        let candidates = &mut self.candidates;
+        self.tracks
+            .for_each_near(lo, hi, |i| candidates.push(i as u32));
     }
 
     /// Sets the bound on particles in flight; particles already beyond it stay in flight.
@@ -53,6 +112,9 @@ impl Flight {
         let id = self.next_id;
         self.next_id += 1;
         self.particles.push(id, p0, v0, t0, origin);
+        self.due.push_particle();
+        self.tracks.push_particle();
+        self.touched_in.push(0);
         self.events.push(ParticleEvent::Emitted { id, p0, v0, t0 });
     }
 
@@ -60,14 +122,23 @@ impl Flight {
     pub(crate) fn capture(&mut self, i: usize, container: u32) {
         let id = self.particles.id[i];
         self.events.push(ParticleEvent::Captured { id, container });
-        self.particles.swap_remove(i);
+        self.remove(i);
     }
 
     /// Particle `i` reaches the ground; the last particle takes its index.
     pub(crate) fn land(&mut self, i: usize) {
         let id = self.particles.id[i];
         self.events.push(ParticleEvent::Landed { id });
+        self.remove(i);
+    }
+
+    /// Removes particle `i` from the store and from all beside it; the last takes its index.
+    fn remove(&mut self, i: usize) {
+        self.due.swap_remove(i);
+        self.tracks.swap_remove(i);
+        self.touched_in.swap_remove(i);
         self.particles.swap_remove(i);
+        self.unscheduled_from = self.unscheduled_from.min(self.particles.len());
     }
 
     /// Particle `i` continues on a new parabola (p0, v0, t0), as after a deflection.

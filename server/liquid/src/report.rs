@@ -22,4 +22,12 @@ pub struct StepReport {
     pub teleports: u64,
     /// Levels solved from volumes (a container at rest with unchanged liquid keeps its level).
     pub level_solves: u64,
+    /// Particles the steps tested: those whose event was due, and those near a container that
+    /// moved, each once a step (every particle in flight under `ParticleCheck::EveryParticle`).
+    pub particles_touched: u64,
+    /// Particles tested because their next event was due.
+    pub particle_events_due: u64,
+    /// Particles tested, not being due, because their path over the step met the swept box of
+    /// a container that moved.
+    pub particles_near_moved: u64,
 }

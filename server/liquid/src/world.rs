@@ -9,7 +9,8 @@ use crate::container::{Container, Move};
 use crate::dipping::{self, Hosts};
 use crate::emission::emit_from_sources;
 use crate::events::ParticleEvent;
-use crate::flight::Flight;
+use crate::flight::{Flight, ParticleCheck};
+use crate::hull::Hull;
 use crate::ledger::Ledger;
 use crate::particles::Particles;
 use crate::physics::Physics;
@@ -17,6 +18,7 @@ use crate::pose::Pose;
 use crate::report::StepReport;
 use crate::rng::SplitMix64;
 use crate::scene::{Scene, SceneError};
+use crate::scheduling::{self, StepClock};
 use crate::source::Source;
 use crate::{capture, outflow};
 use glam::DVec3;
@@ -65,6 +67,19 @@ pub struct World {
     report: StepReport,
     grid: Grid,
     hosts: Hosts,
+    /// Each container's regions as half-spaces, for particles' events.
+    hulls: Vec<Hull>,
+    check: ParticleCheck,
+}
+
+/// The side of the columns particles' paths are filed under: the smallest container's
+/// enclosing diameter, so that a moved container's box spans a few columns.
+fn track_column(containers: &[Container]) -> f64 {
+    containers
+        .iter()
+        .map(|c| 2.0 * c.regions.bounding_sphere().radius)
+        .fold(f64::INFINITY, f64::min)
+        .clamp(1e-3, 1e3)
 }
 
 impl World {
@@ -86,6 +101,8 @@ impl World {
             .collect::<Result<Vec<_>, _>>()?;
         let initial_ml = containers.iter().map(Container::volume_ml).sum();
         let count = containers.len();
+        let hulls = containers.iter().map(|c| Hull::of(&c.regions)).collect();
+        let column = track_column(&containers);
         let mut world = World {
             physics: Physics {
                 gravity: scene.gravity,
@@ -100,13 +117,15 @@ impl World {
             steps: 0,
             containers,
             sources,
-            flight: Flight::new(),
+            flight: Flight::new(column),
             rng: SplitMix64::new(scene.seed),
             counts: Counts::default(),
             initial_ml,
             report: StepReport::default(),
             grid: Grid::new(count),
             hosts: Hosts::new(count),
+            hulls,
+            check: ParticleCheck::Events,
         };
         world.settle_levels();
         Ok(world)
@@ -206,6 +225,13 @@ impl World {
         self.flight.set_max_particles(max_particles);
     }
 
+    /// Which particles a step tests: by default those due and those near a moved container;
+    /// `ParticleCheck::EveryParticle` tests every one (the direct check, for tests and
+    /// benchmarks). The world does the same either way, event for event.
+    pub fn set_particle_check(&mut self, check: ParticleCheck) {
+        self.check = check;
+    }
+
     pub fn ledger(&self) -> Ledger {
         let n = self.physics.particles_per_ml;
         Ledger::new(
@@ -241,6 +267,12 @@ impl World {
                 }
             }
         }
+        let clock = StepClock {
+            step: self.steps,
+            start,
+            end,
+        };
+        capture::fill_grid(&self.containers, &mut self.grid);
         self.counts.emitted += emit_from_sources(
             &mut self.sources,
             &mut self.rng,
@@ -249,14 +281,18 @@ impl World {
             &self.physics,
             start,
         );
+        self.schedule_spawned(clock);
         self.counts.spilled += capture::advance_particles(
             &mut self.containers,
             &mut self.flight,
             &mut self.grid,
             &mut self.report,
-            &self.physics,
-            start,
-            end,
+            capture::Scene {
+                hulls: &self.hulls,
+                physics: &self.physics,
+                check: self.check,
+            },
+            clock,
         );
         dipping::interact(&mut self.containers, &mut self.hosts);
         // Section 4: flow between a concave container's regions and their levels (3.2-3.5,
@@ -272,6 +308,8 @@ impl World {
             &self.physics,
             end,
         );
+        // Poured in this step, tested from the next on.
+        self.schedule_spawned(clock.next(self.physics.dt));
         self.settle_levels();
         self.time = end;
         self.steps += 1;
@@ -280,6 +318,22 @@ impl World {
             "ledger out of balance: {:?}",
             self.ledger()
         );
+    }
+
+    /// Finds the next event of every particle spawned since the last call, from `clock`'s step.
+    fn schedule_spawned(&mut self, clock: StepClock) {
+        for i in self.flight.unscheduled_from..self.flight.particles.len() {
+            scheduling::schedule(
+                &mut self.flight,
+                i,
+                &self.containers,
+                &self.hulls,
+                &mut self.grid,
+                &self.physics,
+                clock,
+            );
+        }
+        self.flight.unscheduled_from = self.flight.particles.len();
     }
 
     /// Every container's surface height from its volume, or from the dipping solve.

@@ -1,0 +1,55 @@
+//! Each container's regions as the half-spaces that bound them (local frame), for finding when
+//! a particle's parabola can first be inside one (`scheduling`). Coplanar faces (a wall quad's
+//! two triangles, the mouth's fan) give one plane. Dropping a plane only enlarges the region,
+//! so the near-duplicates dropped here can only make an event earlier. Built once per scene.
+
+use crate::geometry::RegionTree;
+use glam::DVec3;
+
+/// Planes whose normals and offsets agree this closely (offsets relative to the cavity's size)
+/// are one plane.
+const SAME_PLANE: f64 = 1e-9;
+
+#[derive(Clone, Debug)]
+pub(crate) struct Hull {
+    /// (normal, offset) of every region's planes, region after region.
+    planes: Vec<(DVec3, f64)>,
+    /// `planes[ranges[r].0 .. ranges[r].1]` bound region r.
+    ranges: Vec<(u32, u32)>,
+}
+
+impl Hull {
+    pub(crate) fn of(regions: &RegionTree) -> Hull {
+        let mut planes: Vec<(DVec3, f64)> = Vec::new();
+        let mut ranges = Vec::new();
+        for region in regions.regions() {
+            let start = planes.len();
+            let scale = region
+                .cavity
+                .bounding_sphere()
+                .radius
+                .max(f64::MIN_POSITIVE);
+            for plane in region.cavity.face_planes() {
+                let known = planes[start..].iter().any(|(n, d)| {
+                    (*n - plane.normal).abs().max_element() <= SAME_PLANE
+                        && (d - plane.offset).abs() <= SAME_PLANE * scale
+                });
+                if !known {
+                    planes.push((plane.normal, plane.offset));
+                }
+            }
+            ranges.push((start as u32, planes.len() as u32));
+        }
+        Hull { planes, ranges }
+    }
+
+    pub(crate) fn regions(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// The half-spaces bounding region `r`.
+    pub(crate) fn region(&self, r: usize) -> &[(DVec3, f64)] {
+        let (start, end) = self.ranges[r];
+        &self.planes[start as usize..end as usize]
+    }
+}

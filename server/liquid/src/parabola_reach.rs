@@ -1,0 +1,253 @@
+//! When a parabola can next be somewhere: the earliest time, at or after its start, at which
+//! `p(τ) = p + v τ + ½ g τ²` lies inside every one of a set of half-spaces `n · x ≤ d` (a
+//! convex region, a slab, the space below the ground), and the step that time falls in. Pure
+//! functions of numbers: no particles, containers or worlds.
+//!
+//! The answer errs early, never late: rounding only ever makes a point count as inside.
+
+use glam::DVec3;
+
+/// A parabola from its own start: position `p` and velocity `v` at τ = 0, constant `g`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Parabola {
+    pub p: DVec3,
+    pub v: DVec3,
+    pub g: DVec3,
+}
+
+impl Parabola {
+    pub(crate) fn at(&self, tau: f64) -> DVec3 {
+        self.p + self.v * tau + 0.5 * self.g * tau * tau
+    }
+}
+
+/// Times this close to a root (relative, with an absolute floor) count as on it: the
+/// roots are computed to about 1e-15 of τ, so this only absorbs their rounding.
+const ROOT_SLACK: f64 = 1e-12;
+
+/// The earliest τ ≥ `from` at which `c + b τ + a τ² ≤ 0`, or infinity.
+fn next_inside(a: f64, b: f64, c: f64, from: f64) -> f64 {
+    let value = c + from * (b + from * a);
+    if value <= 0.0 {
+        return from;
+    }
+    let slack = ROOT_SLACK * (1.0 + from.abs());
+    // Outside at `from`: the first root after it is where the value reaches zero.
+    let mut best = f64::INFINITY;
+    let mut consider = |root: f64| {
+        if root.is_finite() && root >= from - slack && root < best {
+            best = root.max(from);
+        }
+    };
+    if a == 0.0 {
+        if b != 0.0 {
+            consider(-c / b);
+        }
+    } else {
+        let discriminant = b * b - 4.0 * a * c;
+        if discriminant >= 0.0 {
+            // The stable pair: q = -(b + sign(b) √D) / 2, roots q / a and c / q.
+            let q = -0.5 * (b + b.signum() * discriminant.sqrt());
+            consider(q / a);
+            if q != 0.0 {
+                consider(c / q);
+            }
+        }
+    }
+    best
+}
+
+/// The earliest τ ≥ `from` at which the parabola is inside every half-space `n · x ≤ d + inflate`
+/// of `planes` (normal, offset), or infinity. Each plane can move the answer on past at most two
+/// of its roots, so this ends after at most 2·planes + 1 rounds.
+pub(crate) fn earliest_inside(
+    path: &Parabola,
+    planes: impl Iterator<Item = (DVec3, f64)> + Clone,
+    inflate: f64,
+    from: f64,
+) -> f64 {
+    let mut t = from;
+    loop {
+        let mut advanced = false;
+        for (n, d) in planes.clone() {
+            let next = next_inside(
+                0.5 * n.dot(path.g),
+                n.dot(path.v),
+                n.dot(path.p) - d - inflate,
+                t,
+            );
+            if next > t {
+                t = next;
+                advanced = true;
+                if t == f64::INFINITY {
+                    return t;
+                }
+            }
+        }
+        if !advanced {
+            return t;
+        }
+    }
+}
+
+/// The earliest τ ≥ `from` at which the parabola has moved `reach` or more from where it is at
+/// `from` along the x or the z axis (the ground plane's axes), or infinity.
+pub(crate) fn leaves_column(path: &Parabola, reach: f64, from: f64) -> f64 {
+    let start = path.at(from);
+    let mut first = f64::INFINITY;
+    for axis in [DVec3::X, DVec3::Z] {
+        let at = axis.dot(start);
+        // x ≥ at + reach, written -x ≤ -(at + reach); and x ≤ at - reach.
+        for (n, d) in [(-axis, -(at + reach)), (axis, at - reach)] {
+            first = first.min(earliest_inside(path, std::iter::once((n, d)), 0.0, from));
+        }
+    }
+    first
+}
+
+/// The range of `axis · p(τ)` over τ in `[from, to]` (`to` finite).
+pub(crate) fn range_along(path: &Parabola, axis: DVec3, from: f64, to: f64) -> (f64, f64) {
+    let (x0, x1) = (axis.dot(path.at(from)), axis.dot(path.at(to)));
+    let (mut lo, mut hi) = (x0.min(x1), x0.max(x1));
+    let a = axis.dot(path.g);
+    if a != 0.0 {
+        let apex = -axis.dot(path.v) / a;
+        if apex > from && apex < to {
+            let x = axis.dot(path.at(apex));
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    (lo, hi)
+}
+
+/// Never: the step of a time that does not come.
+pub(crate) const NEVER: u64 = u64::MAX;
+
+/// The step that world time `t` falls in, counting from step `from`, which starts at `start`
+/// (steps are `dt` long), or one step earlier when `t` is within rounding of a step's start:
+/// the world adds `dt` to its time each step, so step starts carry that sum's rounding.
+pub(crate) fn step_of(t: f64, from: u64, start: f64, dt: f64) -> u64 {
+    if t == f64::INFINITY {
+        return NEVER;
+    }
+    let steps = (t - start) / dt;
+    // A thousandth of a step, and the rounding of `steps` additions to times of this size.
+    let guard = 1e-3 + steps.abs() * 4.5e-16 * start.abs().max(t.abs()) / dt;
+    from.saturating_add((steps - guard).max(0.0) as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: the first sample time at which the parabola is inside all planes.
+    fn sampled(path: &Parabola, planes: &[(DVec3, f64)], until: f64, samples: usize) -> f64 {
+        (0..=samples)
+            .map(|k| until * k as f64 / samples as f64)
+            .find(|&t| {
+                let p = path.at(t);
+                planes.iter().all(|(n, d)| n.dot(p) <= *d)
+            })
+            .unwrap_or(f64::INFINITY)
+    }
+
+    fn cube(centre: DVec3, half: f64) -> Vec<(DVec3, f64)> {
+        [DVec3::X, DVec3::Y, DVec3::Z]
+            .into_iter()
+            .flat_map(|a| [(a, a.dot(centre) + half), (-a, -a.dot(centre) + half)])
+            .collect()
+    }
+
+    #[test]
+    fn never_later_than_a_sampled_entry_and_close_to_it() {
+        let mut seed = 99u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut entered = 0;
+        for _ in 0..2_000 {
+            let path = Parabola {
+                p: DVec3::new(next(), next() + 1.0, next()),
+                v: DVec3::new(next(), next(), next()) * 2.0,
+                g: DVec3::new(next() * 0.5, -9.81, next() * 0.5),
+            };
+            let planes = cube(
+                DVec3::new(next(), next(), next()) * 0.5,
+                0.1 + next().abs() * 0.2,
+            );
+            let exact = earliest_inside(&path, planes.iter().copied(), 0.0, 0.0);
+            let samples = 20_000;
+            let found = sampled(&path, &planes, 1.0, samples);
+            assert!(
+                exact <= found,
+                "{exact} after the sampled {found}: {path:?}"
+            );
+            if found.is_finite() {
+                entered += 1;
+                assert!(
+                    found - exact <= 1.0 / samples as f64 + 1e-12,
+                    "{exact} vs {found}"
+                );
+            } else if exact < 1.0 {
+                // Inside between samples only: check the point itself.
+                let p = path.at(exact);
+                assert!(planes.iter().all(|(n, d)| n.dot(p) <= d + 1e-9), "{exact}");
+            }
+        }
+        assert!(
+            entered > 100,
+            "only {entered} paths entered: the test tests little"
+        );
+    }
+
+    #[test]
+    fn a_rising_then_falling_path_finds_its_second_visit() {
+        // Thrown up through a slab y ∈ [1, 1.1] from below: inside at once at the crossing,
+        // and again on the way down.
+        let path = Parabola {
+            p: DVec3::ZERO,
+            v: DVec3::new(0.0, 5.0, 0.0),
+            g: DVec3::new(0.0, -10.0, 0.0),
+        };
+        let slab = [(DVec3::Y, 1.1), (-DVec3::Y, -1.0)];
+        let first = earliest_inside(&path, slab.iter().copied(), 0.0, 0.0);
+        assert!((path.at(first).y - 1.0).abs() < 1e-12, "{first}");
+        // After the apex (0.5 s, 1.25 m) it comes down through y = 1.1.
+        let again = earliest_inside(&path, slab.iter().copied(), 0.0, 0.5);
+        assert!(
+            (path.at(again).y - 1.1).abs() < 1e-12 && again > 0.5,
+            "{again}"
+        );
+    }
+
+    #[test]
+    fn the_step_of_a_time_errs_early_only_within_rounding() {
+        assert_eq!(step_of(0.0105, 10, 0.010, 1e-3), 10);
+        assert_eq!(step_of(0.0125, 10, 0.010, 1e-3), 12);
+        // On a step's start, to rounding: the step before.
+        assert_eq!(step_of(0.012, 10, 0.010, 1e-3), 11);
+        assert_eq!(step_of(f64::INFINITY, 10, 0.010, 1e-3), NEVER);
+        assert_eq!(step_of(0.005, 10, 0.010, 1e-3), 10);
+    }
+
+    #[test]
+    fn a_column_is_left_when_the_path_has_moved_its_reach_sideways() {
+        let path = Parabola {
+            p: DVec3::ZERO,
+            v: DVec3::new(1.0, 0.0, -0.5),
+            g: DVec3::new(0.0, -9.81, 0.0),
+        };
+        assert!((leaves_column(&path, 0.1, 0.0) - 0.1).abs() < 1e-12);
+        let still = Parabola {
+            v: DVec3::ZERO,
+            ..path
+        };
+        assert_eq!(leaves_column(&still, 0.1, 0.0), f64::INFINITY);
+        let (lo, hi) = range_along(&path, DVec3::Y, 0.0, 1.0);
+        assert!((lo + 4.905).abs() < 1e-12 && hi == 0.0, "{lo} {hi}");
+    }
+}

@@ -1,0 +1,217 @@
+//! Which particles a step must test. A falling particle is an exact parabola, so nothing about
+//! it changes until its path meets a container or the ground; the step it can first do so is
+//! its next event, found when it starts a parabola (emitted, poured, deflected) or was last
+//! tested. A step tests only the particles due in it, and those near a container that moved in
+//! it. In that step the particle is tested exactly as a direct check of every particle would
+//! test it (`capture`), so the two agree event for event.
+//!
+//! An event errs early, never late. A path can be tested against a container only if the
+//! step's chord meets the container's box, and it can strike it only if the chord meets one of
+//! its convex regions. The chord stays within `|g| Δt² / 8` of the parabola, so the first step
+//! in which the parabola comes that close to a region (each region's half-spaces pushed out by
+//! that much) is the earliest step a test can find anything, taken against every container the
+//! path can reach before its next event, at the container's pose after the step. The ground is
+//! a half-space too. Rounding only moves a time earlier (`parabola_reach`).
+//!
+//! Containers that move break that bound, so each moved container's swept box finds the
+//! particles whose coming paths cross its columns (`tracks`). A particle's chord that meets the
+//! box this step is tested now; any other has its event brought forward to when it can reach
+//! the container at its new pose. So that every path a moved container may meet is filed, a
+//! particle's event also comes no later than the step before its path leaves its filed box.
+//!
+//! Takes the flight, the containers and their hulls, the containers' broad phase and the
+//! physics; changes only the flight's queue, filing and the step's list of particles to test.
+
+use crate::broad_phase::Grid;
+use crate::container::Container;
+use crate::flight::Flight;
+use crate::hull::Hull;
+use crate::parabola_reach::{
+    NEVER, Parabola, earliest_inside, leaves_column, range_along, step_of,
+};
+use crate::physics::Physics;
+use crate::report::StepReport;
+use glam::DVec3;
+
+/// A step of the world: its number and the times it starts and ends.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepClock {
+    pub step: u64,
+    pub start: f64,
+    pub end: f64,
+}
+
+impl StepClock {
+    /// The step after this one.
+    pub(crate) fn next(&self, dt: f64) -> StepClock {
+        StepClock {
+            step: self.step + 1,
+            start: self.end,
+            end: self.end + dt,
+        }
+    }
+}
+
+/// Positions computed in different frames and by different sums agree to about 1e-15 of their
+/// size; a region's planes are pushed out by this fraction of the distances involved, beyond
+/// the chord's sag, so that rounding cannot hide a crossing.
+const ROUNDING: f64 = 1e-12;
+/// An absolute floor under that (m).
+const ROUNDING_FLOOR_M: f64 = 1e-9;
+
+/// How far the chord over a step can stray from the parabola: `|g| Δt² / 8`, and rounding.
+fn sag(physics: &Physics) -> f64 {
+    physics.gravity.length() * physics.dt * physics.dt / 8.0 + ROUNDING_FLOOR_M
+}
+
+/// Particle `i`'s parabola from the later of `from` and its start (τ = 0 there), and that time.
+fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f64) {
+    let particles = &flight.particles;
+    let t = from.max(particles.t0[i]);
+    let path = Parabola {
+        p: particles.position_at(i, t, gravity),
+        v: particles.velocity_at(i, t, gravity),
+        g: gravity,
+    };
+    (path, t)
+}
+
+/// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
+/// `container`'s regions at its current pose.
+fn step_reaching(
+    container: &Container,
+    hull: &Hull,
+    path: &Parabola,
+    t: f64,
+    clock: StepClock,
+    physics: &Physics,
+) -> u64 {
+    let pose = container.pose;
+    let turn = pose.orientation.inverse();
+    let local = Parabola {
+        p: pose.to_local(path.p),
+        v: turn * path.v,
+        g: turn * path.g,
+    };
+    let inflate = sag(physics) + ROUNDING * (local.p.length() + path.p.length());
+    let mut first = NEVER;
+    for r in 0..hull.regions() {
+        let tau = earliest_inside(&local, hull.region(r).iter().copied(), inflate, 0.0);
+        first = first.min(step_of(t + tau, clock.step, clock.start, physics.dt));
+    }
+    first
+}
+
+/// Finds particle `i`'s next event from the step `clock` on and files its coming path. The
+/// containers' boxes must be in `grid` for this step.
+pub(crate) fn schedule(
+    flight: &mut Flight,
+    i: usize,
+    containers: &[Container],
+    hulls: &[Hull],
+    grid: &mut Grid,
+    physics: &Physics,
+    clock: StepClock,
+) {
+    let (path, t) = path_of(flight, i, clock.start, physics.gravity);
+    let dt = physics.dt;
+    let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
+    let ground_inflate = ROUNDING_FLOOR_M + ROUNDING * path.p.y.abs();
+    // Landed when the end of a step finds it below the ground.
+    let ground = earliest_inside(
+        &path,
+        std::iter::once((DVec3::Y, physics.ground_y)),
+        ground_inflate,
+        0.0,
+    );
+    let mut due = step_at(ground);
+    // Filed until it has moved half a column sideways (its box then spans at most one column
+    // each way), or until just after it lands.
+    let filed_for = leaves_column(&path, 0.5 * flight.tracks_column(), 0.0).min(ground + 2.0 * dt);
+    if t + filed_for < clock.start + 2.0 * dt {
+        // Too fast to file for two steps: tested every step, a candidate for every move.
+        flight.tracks.file_wide(i);
+        flight.due.set(i, clock.step);
+        return;
+    }
+    let (lo, hi) = if filed_for.is_finite() {
+        let (x0, x1) = range_along(&path, DVec3::X, 0.0, filed_for);
+        let (z0, z1) = range_along(&path, DVec3::Z, 0.0, filed_for);
+        (
+            DVec3::new(x0, f64::NEG_INFINITY, z0),
+            DVec3::new(x1, f64::INFINITY, z1),
+        )
+    } else {
+        (
+            DVec3::new(path.p.x, f64::NEG_INFINITY, path.p.z),
+            DVec3::new(path.p.x, f64::INFINITY, path.p.z),
+        )
+    };
+    if filed_for.is_finite() {
+        due = due.min(step_at(filed_for).saturating_sub(1).max(clock.step));
+    }
+    grid.for_each_near(lo, hi, |c| {
+        due = due.min(step_reaching(
+            &containers[c],
+            &hulls[c],
+            &path,
+            t,
+            clock,
+            physics,
+        ));
+    });
+    flight.due.set(i, due);
+    flight.tracks.file(i, lo, hi);
+}
+
+/// Takes the particles due by `clock`'s step into the step's list to test.
+pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepReport) {
+    while let Some(i) = flight.due.pop_due(clock.step) {
+        flight.touch(i, clock.step);
+        report.particle_events_due += 1;
+    }
+}
+
+/// For every container that moved in this step: the particles whose chord over the step meets
+/// its swept box join the step's list to test, and the others filed near it have their event
+/// brought forward to when they can reach it at its new pose.
+pub(crate) fn take_near_moved(
+    flight: &mut Flight,
+    containers: &[Container],
+    hulls: &[Hull],
+    grid: &Grid,
+    report: &mut StepReport,
+    physics: &Physics,
+    clock: StepClock,
+) {
+    let gravity = physics.gravity;
+    let next = clock.next(physics.dt);
+    for (c, container) in containers.iter().enumerate() {
+        if !container.moved() {
+            continue;
+        }
+        let (box_lo, box_hi) = grid.box_of(c);
+        flight.collect_near(box_lo, box_hi);
+        for k in 0..flight.candidates.len() {
+            let i = flight.candidates[k] as usize;
+            if flight.is_touched(i, clock.step) {
+                continue;
+            }
+            let particles = &flight.particles;
+            let a = particles.position_at(i, clock.start.max(particles.t0[i]), gravity);
+            let b = particles.position_at(i, clock.end, gravity);
+            let (lo, hi) = (a.min(b), a.max(b));
+            // The broad phase's own test: what a direct check would test against this box.
+            if !(hi.cmplt(box_lo).any() || lo.cmpgt(box_hi).any()) {
+                flight.touch(i, clock.step);
+                report.particles_near_moved += 1;
+                continue;
+            }
+            let (path, t) = path_of(flight, i, next.start, gravity);
+            let reach = step_reaching(container, &hulls[c], &path, t, next, physics);
+            if flight.due.due(i).is_none_or(|due| reach < due) {
+                flight.due.set(i, reach);
+            }
+        }
+    }
+}
