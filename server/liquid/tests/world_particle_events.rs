@@ -1,0 +1,320 @@
+//! Particles work only at events: the event-driven world does what the direct check of every
+//! particle every step does (`ParticleCheck::EveryParticle`, the oracle), event for event, on
+//! random scenes with moving, jumping and concave containers, fast and tilted streams and the
+//! bound on particles; and a step touches only the particles due in it and those near a
+//! container that moved.
+
+mod common;
+
+use common::concave;
+use glam::{DQuat, DVec3};
+use liquid::{
+    ContainerSpec, OutflowLaw, ParticleCheck, ParticleEvent, Pose, Scene, Shape, SourceSpec,
+    StepReport, World,
+};
+use proptest::prelude::*;
+
+/// A small deterministic generator for the scene and its drive.
+struct Dice(u64);
+
+impl Dice {
+    fn unit(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+}
+
+fn shape(dice: &mut Dice) -> (Shape, f64) {
+    match dice.below(4) {
+        0 => (
+            Shape::Cylinder {
+                radius: 0.04,
+                height: 0.1,
+                segments: 12,
+            },
+            500.0,
+        ),
+        1 => (
+            Shape::LVessel {
+                arm_width: 0.07,
+                height: 0.1,
+                foot_length: 0.04,
+                foot_height: 0.04,
+            },
+            600.0,
+        ),
+        2 => (concave::wine_bottle(), 700.0),
+        _ => (concave::u_tube(), 100.0),
+    }
+}
+
+/// Up to four containers within 40 cm of the origin, some movable, some holding liquid, and
+/// one to three taps above them, some thrown sideways; sometimes a tilted or weak gravity, a
+/// high ground, a low teleport speed.
+fn random_scene(dice: &mut Dice) -> Scene {
+    let containers = (0..1 + dice.below(4))
+        .map(|i| {
+            let (shape, capacity) = shape(dice);
+            let at = DVec3::new(
+                dice.range(-0.2, 0.2),
+                dice.range(0.2, 0.6),
+                dice.range(-0.2, 0.2),
+            );
+            ContainerSpec {
+                id: format!("c{i}"),
+                movable: dice.unit() < 0.7,
+                shape,
+                pose: Pose::new(at, DQuat::IDENTITY),
+                volume_ml: if dice.unit() < 0.5 {
+                    capacity * dice.range(0.0, 0.9)
+                } else {
+                    0.0
+                },
+                gas_tight_walls: dice.unit() < 0.3,
+            }
+        })
+        .collect();
+    let sources = (0..1 + dice.below(3))
+        .map(|i| SourceSpec {
+            id: format!("s{i}"),
+            position: DVec3::new(
+                dice.range(-0.2, 0.2),
+                dice.range(0.5, 1.2),
+                dice.range(-0.2, 0.2),
+            ),
+            velocity: if dice.unit() < 0.5 {
+                DVec3::ZERO
+            } else {
+                DVec3::new(
+                    dice.range(-3.0, 3.0),
+                    dice.range(-1.0, 2.0),
+                    dice.range(-3.0, 3.0),
+                )
+            },
+            rate_ml_per_s: dice.range(20.0, 800.0),
+            on: true,
+        })
+        .collect();
+    let gravity = match dice.below(4) {
+        0 => DVec3::new(dice.range(-3.0, 3.0), -9.81, dice.range(-3.0, 3.0)),
+        1 => DVec3::new(0.0, -1.0, 0.0),
+        _ => DVec3::new(0.0, -9.81, 0.0),
+    };
+    Scene {
+        containers,
+        sources,
+        gravity,
+        ground_y: dice.range(-0.3, 0.25),
+        outflow: if dice.unit() < 0.5 {
+            OutflowLaw::Instant
+        } else {
+            OutflowLaw::DEFAULT_WEIR
+        },
+        teleport_speed_m_per_s: if dice.unit() < 0.3 { 0.5 } else { 50.0 },
+        jitter: dice.range(0.0, 0.05),
+        ..Scene::default()
+    }
+}
+
+/// Each movable container glides between random poses, tilting and turning, and now and then
+/// jumps (a teleport, or a fast move under a low teleport speed) or rests.
+struct Drive {
+    targets: Vec<(Pose, Pose, u64)>,
+}
+
+impl Drive {
+    fn new(world: &World) -> Drive {
+        let targets = world
+            .containers()
+            .iter()
+            .map(|c| (c.pose(), c.pose(), 1))
+            .collect();
+        Drive { targets }
+    }
+
+    fn poses(&mut self, step: u64, world: &World, dice: &mut Dice) -> Vec<(usize, Pose)> {
+        let mut out = Vec::new();
+        for (c, container) in world.containers().iter().enumerate() {
+            if !container.movable() {
+                continue;
+            }
+            let (from, to, length) = &mut self.targets[c];
+            if step % *length == 0 {
+                *from = container.pose();
+                let at = DVec3::new(
+                    dice.range(-0.25, 0.25),
+                    dice.range(0.15, 0.7),
+                    dice.range(-0.25, 0.25),
+                );
+                let turn = DQuat::from_euler(
+                    glam::EulerRot::XYZ,
+                    dice.range(-2.0, 2.0),
+                    dice.range(-3.0, 3.0),
+                    dice.range(-2.0, 2.0),
+                );
+                *to = Pose::new(at, turn);
+                *length = 20 + dice.below(200) as u64;
+                if dice.unit() < 0.15 {
+                    // Jump there at once.
+                    *from = *to;
+                } else if dice.unit() < 0.2 {
+                    // Rest a while.
+                    *to = *from;
+                }
+            }
+            let s = (step % *length) as f64 / *length as f64;
+            let pose = Pose::new(
+                from.position.lerp(to.position, s),
+                from.orientation.slerp(to.orientation, s),
+            );
+            out.push((c, pose));
+        }
+        out
+    }
+}
+
+/// A step's events in a canonical order (the two checks test particles in other orders).
+fn events(world: &World) -> Vec<(u64, u8, [u64; 7])> {
+    let mut out: Vec<_> = world
+        .events()
+        .iter()
+        .map(|e| match *e {
+            ParticleEvent::Emitted { id, p0, v0, t0 } => (
+                id,
+                0,
+                [
+                    p0.x.to_bits(),
+                    p0.y.to_bits(),
+                    p0.z.to_bits(),
+                    v0.x.to_bits(),
+                    v0.y.to_bits(),
+                    v0.z.to_bits(),
+                    t0.to_bits(),
+                ],
+            ),
+            ParticleEvent::Captured { id, container } => {
+                (id, 1, [container as u64, 0, 0, 0, 0, 0, 0])
+            }
+            ParticleEvent::Landed { id } => (id, 2, [0; 7]),
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+/// Everything a step leaves, bit for bit: volumes (each region's too), the ledger, the
+/// particles in flight by id, the counters of what was held back or corrected.
+fn state(world: &World) -> (Vec<u64>, Vec<(u64, [u64; 7])>, String) {
+    let mut volumes = Vec::new();
+    for c in world.containers() {
+        volumes.push(c.volume_ml().to_bits());
+        volumes.push(c.outflow_carry_ml().to_bits());
+        volumes.extend(c.region_states().iter().map(|s| s.volume_ml.to_bits()));
+    }
+    let p = world.particles();
+    let mut particles: Vec<_> = (0..p.len())
+        .map(|i| {
+            (
+                p.id[i],
+                [
+                    p.p0[i].x.to_bits(),
+                    p.p0[i].y.to_bits(),
+                    p.p0[i].z.to_bits(),
+                    p.v0[i].x.to_bits(),
+                    p.v0[i].y.to_bits(),
+                    p.v0[i].z.to_bits(),
+                    p.t0[i].to_bits(),
+                ],
+            )
+        })
+        .collect();
+    particles.sort_unstable();
+    let r = world.report();
+    let held = format!(
+        "{:?} deferred {} deflected {} teleports {}",
+        world.ledger(),
+        r.emissions_deferred,
+        r.deflections,
+        r.teleports
+    );
+    (volumes, particles, held)
+}
+
+/// Runs the scene of `seed` under both checks side by side; returns both reports.
+fn run_both(seed: u64, steps: u64) -> (StepReport, StepReport) {
+    let mut dice = Dice(seed);
+    let scene = random_scene(&mut dice);
+    let mut events_world = World::new(&scene).expect("random scenes are valid");
+    let mut direct = World::new(&scene).expect("random scenes are valid");
+    direct.set_particle_check(ParticleCheck::EveryParticle);
+    if dice.unit() < 0.3 {
+        let bound = 20 + dice.below(400);
+        events_world.set_max_particles(bound);
+        direct.set_max_particles(bound);
+    }
+    let mut drive = Drive::new(&events_world);
+    for step in 0..steps {
+        for (c, pose) in drive.poses(step, &events_world, &mut dice) {
+            events_world.set_pose(c, pose).expect("movable");
+            direct.set_pose(c, pose).expect("movable");
+        }
+        events_world.step();
+        direct.step();
+        assert_eq!(
+            events(&events_world),
+            events(&direct),
+            "seed {seed}: step {step}'s events differ"
+        );
+        assert_eq!(
+            state(&events_world),
+            state(&direct),
+            "seed {seed}: the worlds differ after step {step}"
+        );
+    }
+    (events_world.report(), direct.report())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_event_driven_world_matches_the_direct_check_event_for_event(seed in any::<u64>()) {
+        let (events, direct) = run_both(seed, 700);
+        prop_assert!(events.particles_touched <= direct.particles_touched);
+    }
+}
+
+/// The scenes above do what they are meant to: captures, deflections, landings and moves near
+/// particles all happen, and the event-driven world touches far fewer particles.
+#[test]
+fn the_random_scenes_reach_every_kind_of_event() {
+    let (mut events, mut direct) = (StepReport::default(), StepReport::default());
+    for seed in 0..12 {
+        let (e, d) = run_both(seed, 700);
+        events.particles_near_moved += e.particles_near_moved;
+        events.particles_touched += e.particles_touched;
+        events.deflections += e.deflections;
+        events.teleports += e.teleports;
+        events.emissions_deferred += e.emissions_deferred;
+        direct.particles_touched += d.particles_touched;
+    }
+    assert!(events.particles_near_moved > 100, "{events:?}");
+    assert!(events.deflections > 100, "{events:?}");
+    assert!(events.teleports > 5, "{events:?}");
+    assert!(events.emissions_deferred > 0, "{events:?}");
+    assert!(
+        events.particles_touched * 4 < direct.particles_touched,
+        "{} touched against {} by the direct check",
+        events.particles_touched,
+        direct.particles_touched
+    );
+}
