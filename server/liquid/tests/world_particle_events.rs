@@ -148,7 +148,7 @@ impl Drive {
                 continue;
             }
             let (from, to, length) = &mut self.targets[c];
-            if step % *length == 0 {
+            if step.is_multiple_of(*length) {
                 *from = container.pose();
                 let at = DVec3::new(
                     dice.range(-0.25, 0.25),
@@ -211,9 +211,12 @@ fn events(world: &World) -> Vec<(u64, u8, [u64; 7])> {
     out
 }
 
+/// Volumes' bits, particles' (id, emission bits), and what was held back, as text.
+type State = (Vec<u64>, Vec<(u64, [u64; 7])>, String);
+
 /// Everything a step leaves, bit for bit: volumes (each region's too), the ledger, the
 /// particles in flight by id, the counters of what was held back or corrected.
-fn state(world: &World) -> (Vec<u64>, Vec<(u64, [u64; 7])>, String) {
+fn state(world: &World) -> State {
     let mut volumes = Vec::new();
     for c in world.containers() {
         volumes.push(c.volume_ml().to_bits());
