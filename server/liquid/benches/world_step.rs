@@ -1,6 +1,7 @@
 //! Steps per second of the world: the thesis's convex and concave scenes (sections 4-5) and how
 //! the cost grows with particles in flight, with containers and with regions per container.
-//! Run with `cargo bench -p liquid --bench world_step`; prints markdown tables.
+//! Run with `cargo bench -p liquid --bench world_step`; prints markdown tables. Times are the
+//! bench thread's CPU time (the machine is shared: waiting for a core is not the world's cost).
 
 use glam::{DQuat, DVec3};
 use liquid::{BoxRegion, ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
@@ -87,7 +88,18 @@ fn drive(world: &mut World, moving: Option<usize>, step: u64) {
     world.step();
 }
 
-/// Steps per second over at least `duration` after `warm_up` steps (see `drive`).
+/// This thread's time on a CPU so far: the machine is shared, so the benchmark counts the
+/// time the world ran, not the time it waited for a core. Wall time where Linux's
+/// `/proc/thread-self/schedstat` is missing.
+fn cpu_time(wall_origin: Instant) -> Duration {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .map_or_else(|| wall_origin.elapsed(), Duration::from_nanos)
+}
+
+/// Steps per CPU second over at least `duration` of CPU time after `warm_up` steps (see
+/// `drive`), and the particles in flight at the end.
 fn steps_per_second(
     scene: &Scene,
     warm_up: usize,
@@ -98,9 +110,10 @@ fn steps_per_second(
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
-    let start = Instant::now();
+    let origin = Instant::now();
+    let start = cpu_time(origin);
     let mut steps = 0u64;
-    while start.elapsed() < duration {
+    while cpu_time(origin) - start < duration {
         for _ in 0..100 {
             drive(&mut world, moving, warm_up as u64 + steps);
             steps += 1;
@@ -108,7 +121,7 @@ fn steps_per_second(
     }
     black_box(world.ledger());
     (
-        steps as f64 / start.elapsed().as_secs_f64(),
+        steps as f64 / (cpu_time(origin) - start).as_secs_f64(),
         world.particles().len(),
     )
 }

@@ -169,8 +169,11 @@ pub(crate) fn advance_particles(
             scheduling::take_near_moved(flight, containers, hulls, grid, report, physics, clock);
         }
         ParticleCheck::EveryParticle => {
+            scheduling::take_due(flight, clock, report);
             for i in 0..flight.particles.len() {
-                flight.touch(i, clock.step);
+                if !flight.is_touched(i, clock.step) {
+                    flight.touch(i, clock.step);
+                }
             }
         }
     }

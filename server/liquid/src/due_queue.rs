@@ -1,21 +1,40 @@
-//! The particles' next events in order: an indexed binary min-heap of (step, particle index),
-//! so that a step takes the particles due in it without looking at the others, and a
-//! particle's event can be moved earlier or later in place. Indices follow the particle store:
-//! when the store moves its last particle into a freed slot, the queue does too. Owns the
-//! order only; what is due when is `scheduling`'s business. Grows to the particle count and
-//! is reused (no allocation once grown).
+//! The particles' next events in order of step: a wheel of buckets, one per coming step for the
+//! next `WHEEL` steps, and a list of those due later, sorted into the wheel a half turn at a
+//! time. A step takes its bucket without looking at any other particle; a particle's event
+//! moves in O(1). Indices follow the particle store: when the store moves its last particle
+//! into a freed slot, the queue does too. Owns the order only; what is due when is
+//! `scheduling`'s business. Buckets keep their capacity (no allocation once grown).
 
+/// Steps the wheel holds ahead (a power of two); a particle due later waits in `far`.
+const WHEEL: u64 = 4096;
+const HALF: u64 = WHEEL / 2;
 /// A particle not in the queue.
 const OUT: u32 = u32::MAX;
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub(crate) struct DueQueue {
-    /// Particle indices, a binary heap on (`step`, index).
-    heap: Vec<u32>,
-    /// Each particle's due step (meaningful while it is in the heap).
+    /// `buckets[s % WHEEL]`: the particles due in step s, for s in `turn .. turn + WHEEL`.
+    buckets: Vec<Vec<u32>>,
+    /// Particles due in `turn + WHEEL` or later.
+    far: Vec<u32>,
+    /// The first step of the wheel's current half turn (a multiple of `HALF`).
+    turn: u64,
+    /// Each particle's due step (meaningful while it is in the queue).
     step: Vec<u64>,
-    /// Each particle's place in `heap`, or `OUT`.
+    /// Each particle's place in its bucket or in `far`, or `OUT`.
     place: Vec<u32>,
+}
+
+impl Default for DueQueue {
+    fn default() -> DueQueue {
+        DueQueue {
+            buckets: vec![Vec::new(); WHEEL as usize],
+            far: Vec::new(),
+            turn: 0,
+            step: Vec::new(),
+            place: Vec::new(),
+        }
+    }
 }
 
 impl DueQueue {
@@ -25,20 +44,23 @@ impl DueQueue {
         self.place.push(OUT);
     }
 
-    /// Particle `i` is next due in `step`.
-    pub(crate) fn set(&mut self, i: usize, step: u64) {
-        self.step[i] = step;
-        match self.place[i] {
-            OUT => {
-                self.place[i] = self.heap.len() as u32;
-                self.heap.push(i as u32);
-                self.sift_up(self.heap.len() - 1);
-            }
-            at => {
-                let at = self.sift_up(at as usize);
-                self.sift_down(at);
-            }
+    /// The list a particle due in `step` belongs in.
+    fn list(&mut self, step: u64) -> &mut Vec<u32> {
+        if step < self.turn + WHEEL {
+            &mut self.buckets[(step % WHEEL) as usize]
+        } else {
+            &mut self.far
         }
+    }
+
+    /// Particle `i` is next due in `step` (not before the wheel's current step).
+    pub(crate) fn set(&mut self, i: usize, step: u64) {
+        self.take(i);
+        let step = step.max(self.turn);
+        self.step[i] = step;
+        let list = self.list(step);
+        list.push(i as u32);
+        self.place[i] = (list.len() - 1) as u32;
     }
 
     /// Particle `i`'s due step, if it is in the queue.
@@ -46,14 +68,42 @@ impl DueQueue {
         (self.place[i] != OUT).then(|| self.step[i])
     }
 
-    /// Takes out the particle due first if it is due by `step`.
-    pub(crate) fn pop_due(&mut self, step: u64) -> Option<usize> {
-        let &first = self.heap.first()?;
-        if self.step[first as usize] > step {
-            return None;
+    /// Takes out every particle due in `step` and hands each to `visit`. Steps come one after
+    /// another: each call's step is the one after the last call's.
+    pub(crate) fn take_due(&mut self, step: u64, mut visit: impl FnMut(usize)) {
+        self.advance_to(step);
+        let bucket = (step % WHEEL) as usize;
+        let mut due = std::mem::take(&mut self.buckets[bucket]);
+        for &i in &due {
+            self.place[i as usize] = OUT;
+            visit(i as usize);
         }
-        self.take(first as usize);
-        Some(first as usize)
+        due.clear();
+        self.buckets[bucket] = due;
+    }
+
+    /// Turns the wheel on to the half turn holding `step`, sorting in what became near.
+    fn advance_to(&mut self, step: u64) {
+        let turn = step - step % HALF;
+        if turn <= self.turn {
+            return;
+        }
+        self.turn = turn;
+        let mut k = 0;
+        while k < self.far.len() {
+            let i = self.far[k] as usize;
+            if self.step[i] < self.turn + WHEEL {
+                self.far.swap_remove(k);
+                if let Some(&moved) = self.far.get(k) {
+                    self.place[moved as usize] = k as u32;
+                }
+                let list = &mut self.buckets[(self.step[i] % WHEEL) as usize];
+                list.push(i as u32);
+                self.place[i] = (list.len() - 1) as u32;
+            } else {
+                k += 1;
+            }
+        }
     }
 
     /// Takes particle `i` out of the queue (it stays in the store).
@@ -62,17 +112,15 @@ impl DueQueue {
         if at == OUT {
             return;
         }
-        let last = self.heap.pop().expect("a placed particle is in the heap");
         self.place[i] = OUT;
-        if last as usize != i {
-            self.heap[at as usize] = last;
-            self.place[last as usize] = at;
-            let at = self.sift_up(at as usize);
-            self.sift_down(at);
+        let list = self.list(self.step[i]);
+        list.swap_remove(at as usize);
+        if let Some(&moved) = list.get(at as usize) {
+            self.place[moved as usize] = at;
         }
     }
 
-    /// The store moved its last particle into `i` (which was taken out first).
+    /// The store moved its last particle into `i` (which leaves the queue).
     pub(crate) fn swap_remove(&mut self, i: usize) {
         self.take(i);
         let last = self.step.len() - 1;
@@ -80,51 +128,12 @@ impl DueQueue {
             self.step[i] = self.step[last];
             self.place[i] = self.place[last];
             if self.place[i] != OUT {
-                self.heap[self.place[i] as usize] = i as u32;
+                let at = self.place[i] as usize;
+                self.list(self.step[i])[at] = i as u32;
             }
         }
         self.step.pop();
         self.place.pop();
-    }
-
-    fn before(&self, a: u32, b: u32) -> bool {
-        (self.step[a as usize], a) < (self.step[b as usize], b)
-    }
-
-    fn swap(&mut self, x: usize, y: usize) {
-        self.heap.swap(x, y);
-        self.place[self.heap[x] as usize] = x as u32;
-        self.place[self.heap[y] as usize] = y as u32;
-    }
-
-    fn sift_up(&mut self, mut at: usize) -> usize {
-        while at > 0 {
-            let parent = (at - 1) / 2;
-            if !self.before(self.heap[at], self.heap[parent]) {
-                break;
-            }
-            self.swap(at, parent);
-            at = parent;
-        }
-        at
-    }
-
-    fn sift_down(&mut self, mut at: usize) {
-        loop {
-            let (left, right) = (2 * at + 1, 2 * at + 2);
-            let mut first = at;
-            if left < self.heap.len() && self.before(self.heap[left], self.heap[first]) {
-                first = left;
-            }
-            if right < self.heap.len() && self.before(self.heap[right], self.heap[first]) {
-                first = right;
-            }
-            if first == at {
-                return;
-            }
-            self.swap(at, first);
-            at = first;
-        }
     }
 }
 
@@ -133,7 +142,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pops_in_step_order_through_moves_and_removals() {
+    fn takes_each_particle_in_its_step_through_moves_and_removals() {
         let mut queue = DueQueue::default();
         // A reference: due step per particle, None when out of the queue.
         let mut model: Vec<Option<u64>> = Vec::new();
@@ -150,7 +159,7 @@ mod tests {
                     queue.push_particle();
                     model.push(None);
                     let i = model.len() - 1;
-                    let step = round + next(50);
+                    let step = round + next(if round % 7 == 0 { 20_000 } else { 50 });
                     queue.set(i, step);
                     model[i] = Some(step);
                 }
@@ -167,10 +176,10 @@ mod tests {
                 }
                 _ => {}
             }
-            while let Some(i) = queue.pop_due(round) {
-                let step = model[i].take().expect("popped a particle not in the queue");
-                assert!(step <= round);
-            }
+            queue.take_due(round, |i| {
+                let step = model[i].take().expect("took a particle not in the queue");
+                assert_eq!(step, round);
+            });
             for (i, due) in model.iter().enumerate() {
                 assert_eq!(queue.due(i), *due);
                 assert!(

@@ -41,7 +41,7 @@ pub(crate) struct Flight {
     pub tracks: Tracks,
     column: f64,
     /// The step (plus one) in which each particle was last taken into the list to test.
-    touched_in: Vec<u64>,
+    pub touched_in: Vec<u64>,
     /// The current step's particles to test.
     pub touched: Vec<u32>,
     /// Particles found near a moved container, before they are sorted out.

@@ -58,13 +58,14 @@ fn next_inside(a: f64, b: f64, c: f64, from: f64) -> f64 {
 }
 
 /// The earliest τ ≥ `from` at which the parabola is inside every half-space `n · x ≤ d + inflate`
-/// of `planes` (normal, offset), or infinity. Each plane can move the answer on past at most two
-/// of its roots, so this ends after at most 2·planes + 1 rounds.
+/// of `planes` (normal, offset), or infinity; or any τ beyond `until` once the answer is known to
+/// lie beyond it. Each plane can move the answer on past at most two of its roots, so this ends
+/// after at most 2·planes + 1 rounds.
 pub(crate) fn earliest_inside(
     path: &Parabola,
     planes: impl Iterator<Item = (DVec3, f64)> + Clone,
     inflate: f64,
-    from: f64,
+    (from, until): (f64, f64),
 ) -> f64 {
     let mut t = from;
     loop {
@@ -79,7 +80,7 @@ pub(crate) fn earliest_inside(
             if next > t {
                 t = next;
                 advanced = true;
-                if t == f64::INFINITY {
+                if t > until {
                     return t;
                 }
             }
@@ -99,7 +100,12 @@ pub(crate) fn leaves_column(path: &Parabola, reach: f64, from: f64) -> f64 {
         let at = axis.dot(start);
         // x ≥ at + reach, written -x ≤ -(at + reach); and x ≤ at - reach.
         for (n, d) in [(-axis, -(at + reach)), (axis, at - reach)] {
-            first = first.min(earliest_inside(path, std::iter::once((n, d)), 0.0, from));
+            first = first.min(earliest_inside(
+                path,
+                std::iter::once((n, d)),
+                0.0,
+                (from, f64::INFINITY),
+            ));
         }
     }
     first
@@ -179,7 +185,7 @@ mod tests {
                 DVec3::new(next(), next(), next()) * 0.5,
                 0.1 + next().abs() * 0.2,
             );
-            let exact = earliest_inside(&path, planes.iter().copied(), 0.0, 0.0);
+            let exact = earliest_inside(&path, planes.iter().copied(), 0.0, (0.0, f64::INFINITY));
             let samples = 20_000;
             let found = sampled(&path, &planes, 1.0, samples);
             assert!(
@@ -214,10 +220,10 @@ mod tests {
             g: DVec3::new(0.0, -10.0, 0.0),
         };
         let slab = [(DVec3::Y, 1.1), (-DVec3::Y, -1.0)];
-        let first = earliest_inside(&path, slab.iter().copied(), 0.0, 0.0);
+        let first = earliest_inside(&path, slab.iter().copied(), 0.0, (0.0, f64::INFINITY));
         assert!((path.at(first).y - 1.0).abs() < 1e-12, "{first}");
         // After the apex (0.5 s, 1.25 m) it comes down through y = 1.1.
-        let again = earliest_inside(&path, slab.iter().copied(), 0.0, 0.5);
+        let again = earliest_inside(&path, slab.iter().copied(), 0.0, (0.5, f64::INFINITY));
         assert!(
             (path.at(again).y - 1.1).abs() < 1e-12 && again > 0.5,
             "{again}"

@@ -77,7 +77,8 @@ fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f
 }
 
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
-/// `container`'s regions at its current pose.
+/// `container`'s regions at its current pose, or any step from `bound` on when it cannot
+/// before `bound`. The container's enclosing box is tried first: most paths never enter it.
 fn step_reaching(
     container: &Container,
     hull: &Hull,
@@ -85,7 +86,29 @@ fn step_reaching(
     t: f64,
     clock: StepClock,
     physics: &Physics,
+    bound: u64,
 ) -> u64 {
+    let dt = physics.dt;
+    let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
+    // The step `bound` starts about here; beyond it nothing found matters.
+    let until = if bound == NEVER {
+        f64::INFINITY
+    } else {
+        clock.start - t + (bound - clock.step) as f64 * dt + dt
+    };
+    let sphere = container.derived.sphere;
+    let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
+    let box_planes = [DVec3::X, DVec3::Y, DVec3::Z].into_iter().flat_map(|axis| {
+        let centre = axis.dot(sphere.center);
+        [
+            (axis, centre + sphere.radius),
+            (-axis, sphere.radius - centre),
+        ]
+    });
+    let enters_box = earliest_inside(path, box_planes, inflate, (0.0, until));
+    if enters_box > until {
+        return step_at(enters_box).max(bound);
+    }
     let pose = container.pose;
     let turn = pose.orientation.inverse();
     let local = Parabola {
@@ -93,11 +116,16 @@ fn step_reaching(
         v: turn * path.v,
         g: turn * path.g,
     };
-    let inflate = sag(physics) + ROUNDING * (local.p.length() + path.p.length());
+    let inflate = inflate + ROUNDING * local.p.length();
     let mut first = NEVER;
     for r in 0..hull.regions() {
-        let tau = earliest_inside(&local, hull.region(r).iter().copied(), inflate, 0.0);
-        first = first.min(step_of(t + tau, clock.step, clock.start, physics.dt));
+        let tau = earliest_inside(
+            &local,
+            hull.region(r).iter().copied(),
+            inflate,
+            (enters_box, until),
+        );
+        first = first.min(step_at(tau));
     }
     first
 }
@@ -122,7 +150,7 @@ pub(crate) fn schedule(
         &path,
         std::iter::once((DVec3::Y, physics.ground_y)),
         ground_inflate,
-        0.0,
+        (0.0, f64::INFINITY),
     );
     let mut due = step_at(ground);
     // Filed until it has moved half a column sideways (its box then spans at most one column
@@ -150,7 +178,8 @@ pub(crate) fn schedule(
     if filed_for.is_finite() {
         due = due.min(step_at(filed_for).saturating_sub(1).max(clock.step));
     }
-    grid.for_each_near(lo, hi, |c| {
+    let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
+    grid.for_each_near(grid_lo, grid_hi, |c| {
         due = due.min(step_reaching(
             &containers[c],
             &hulls[c],
@@ -158,6 +187,7 @@ pub(crate) fn schedule(
             t,
             clock,
             physics,
+            due,
         ));
     });
     flight.due.set(i, due);
@@ -166,10 +196,19 @@ pub(crate) fn schedule(
 
 /// Takes the particles due by `clock`'s step into the step's list to test.
 pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepReport) {
-    while let Some(i) = flight.due.pop_due(clock.step) {
-        flight.touch(i, clock.step);
-        report.particle_events_due += 1;
-    }
+    let mut due = 0;
+    let Flight {
+        due: queue,
+        touched,
+        touched_in,
+        ..
+    } = flight;
+    queue.take_due(clock.step, |i| {
+        touched_in[i] = clock.step + 1;
+        touched.push(i as u32);
+        due += 1;
+    });
+    report.particle_events_due += due;
 }
 
 /// For every container that moved in this step: the particles whose chord over the step meets
@@ -208,8 +247,9 @@ pub(crate) fn take_near_moved(
                 continue;
             }
             let (path, t) = path_of(flight, i, next.start, gravity);
-            let reach = step_reaching(container, &hulls[c], &path, t, next, physics);
-            if flight.due.due(i).is_none_or(|due| reach < due) {
+            let due = flight.due.due(i).unwrap_or(NEVER);
+            let reach = step_reaching(container, &hulls[c], &path, t, next, physics, due);
+            if reach < due {
                 flight.due.set(i, reach);
             }
         }

@@ -37,6 +37,9 @@ pub(crate) struct Tracks {
     heads: Vec<u32>,
     /// `PER_PARTICLE` entries per particle: particle i's are `4i .. 4i + 4`.
     entries: Vec<Entry>,
+    /// Each particle's filed box (min, max), so that a query passes over those in its
+    /// columns whose box it misses.
+    boxes: Vec<(DVec3, DVec3)>,
     /// Particles filed under no column: candidates for every query.
     wide: Vec<u32>,
     /// Each particle's place in `wide`, or `NONE`.
@@ -53,6 +56,7 @@ impl Tracks {
             column,
             heads: vec![NONE; BUCKETS],
             entries: Vec::new(),
+            boxes: Vec::new(),
             wide: Vec::new(),
             wide_place: Vec::new(),
             seen: Vec::new(),
@@ -63,6 +67,7 @@ impl Tracks {
     /// Makes room for the particle appended to the store, filed nowhere yet.
     pub(crate) fn push_particle(&mut self) {
         self.entries.extend([UNUSED; PER_PARTICLE]);
+        self.boxes.push((DVec3::ZERO, DVec3::ZERO));
         self.wide_place.push(NONE);
         self.seen.push(0);
     }
@@ -78,10 +83,11 @@ impl Tracks {
         (h >> 40) as usize & (BUCKETS - 1)
     }
 
-    /// Files particle `i` under the columns of the ground-plane box `lo..hi` (y ignored), in
-    /// place of where it was filed; a box over more than 2 × 2 columns makes it wide.
+    /// Files particle `i` with the box `lo..hi` under the columns it touches, in place of where
+    /// it was filed; a box over more than 2 × 2 columns makes it wide.
     pub(crate) fn file(&mut self, i: usize, lo: DVec3, hi: DVec3) {
         self.unfile(i);
+        self.boxes[i] = (lo, hi);
         let (x0, z0, x1, z1) = self.columns(lo, hi);
         if x1 - x0 > 1 || z1 - z0 > 1 {
             self.wide_place[i] = self.wide.len() as u32;
@@ -173,6 +179,7 @@ impl Tracks {
                     }
                 }
             }
+            self.boxes[i] = self.boxes[last];
             self.wide_place[i] = self.wide_place[last];
             if self.wide_place[i] != NONE {
                 self.wide[self.wide_place[i] as usize] = i as u32;
@@ -180,12 +187,13 @@ impl Tracks {
             self.seen[i] = self.seen[last];
         }
         self.entries.truncate(PER_PARTICLE * last);
+        self.boxes.pop();
         self.wide_place.pop();
         self.seen.pop();
     }
 
-    /// Calls `visit` once for each particle filed under a column the ground-plane box
-    /// `lo..hi` touches (or under a bucket it shares), and for each wide particle.
+    /// Calls `visit` once for each particle whose filed box meets the box `lo..hi`, and for
+    /// each wide particle.
     pub(crate) fn for_each_near(&mut self, lo: DVec3, hi: DVec3, mut visit: impl FnMut(usize)) {
         self.query += 1;
         let (x0, z0, x1, z1) = self.columns(lo, hi);
@@ -195,7 +203,10 @@ impl Tracks {
             let mut e = tracks.heads[bucket];
             while e != NONE {
                 let i = e as usize / PER_PARTICLE;
-                if tracks.seen[i] != tracks.query {
+                let (box_lo, box_hi) = tracks.boxes[i];
+                if tracks.seen[i] != tracks.query
+                    && !(hi.cmplt(box_lo).any() || lo.cmpgt(box_hi).any())
+                {
                     tracks.seen[i] = tracks.query;
                     visit(i);
                 }
@@ -248,7 +259,7 @@ mod tests {
         for round in 0..3_000 {
             let lo = DVec3::new(next() * 4.0 - 2.0, 0.0, next() * 4.0 - 2.0);
             let size = if round % 50 == 0 { 0.5 } else { next() * 0.1 };
-            let hi = lo + DVec3::new(size, 0.0, size * next());
+            let hi = lo + DVec3::new(size, next(), size * next());
             if next() < 0.6 || boxes.is_empty() {
                 tracks.push_particle();
                 boxes.push((lo, hi));
@@ -266,10 +277,17 @@ mod tests {
             let q_hi = q_lo + DVec3::splat(next() * 0.3);
             let found = near(&mut tracks, q_lo, q_hi);
             for (i, (lo, hi)) in boxes.iter().enumerate() {
-                let meets = !(q_hi.x < lo.x || q_hi.z < lo.z || q_lo.x > hi.x || q_lo.z > hi.z);
-                if meets {
-                    assert!(found.contains(&i), "round {round}: particle {i} missed");
-                }
+                let meets = !(q_hi.cmplt(*lo).any() || q_lo.cmpgt(*hi).any());
+                let wide = (hi.x - lo.x).max(hi.z - lo.z) > 0.2;
+                assert!(
+                    found.contains(&i) == meets || wide,
+                    "round {round}: particle {i} {} its box meets the query",
+                    if meets {
+                        "missed though"
+                    } else {
+                        "found though not"
+                    }
+                );
             }
         }
     }

@@ -73,11 +73,12 @@ pub struct World {
 }
 
 /// The side of the columns particles' paths are filed under: the smallest container's
-/// enclosing diameter, so that a moved container's box spans a few columns.
+/// enclosing radius, so that a moved container's box spans a few columns and does not reach
+/// far beside itself, while a stream's jitter carries a particle across few in its fall.
 fn track_column(containers: &[Container]) -> f64 {
     containers
         .iter()
-        .map(|c| 2.0 * c.regions.bounding_sphere().radius)
+        .map(|c| c.regions.bounding_sphere().radius)
         .fold(f64::INFINITY, f64::min)
         .clamp(1e-3, 1e3)
 }
