@@ -1,6 +1,6 @@
 //! Which containers a particle's path over a step can reach: a uniform grid over the ground
-//! plane (x, z), rebuilt each step from the containers' swept boxes by a counting sort into
-//! preallocated buffers, when a box changed. A particle is tested in detail only against the containers in the
+//! plane (x, z), rebuilt from the containers' swept boxes by a counting sort into preallocated
+//! buffers when a box changed cells. A particle is tested in detail only against the containers in the
 //! cells its path touches, so the cost grows with particles plus containers, not with their
 //! product. Owns the grid; knows nothing of capture.
 
@@ -23,6 +23,8 @@ pub(crate) struct Grid {
     /// visited once.
     visited: Vec<u64>,
     query: u64,
+    /// Whether the cells were built (the first step builds them).
+    built: bool,
 }
 
 impl Grid {
@@ -39,14 +41,24 @@ impl Grid {
             entries: vec![0; 4 * containers],
             visited: vec![0; containers],
             query: 0,
+            built: false,
         }
     }
 
-    /// Sets a container's box for this step; returns whether it changed.
+    /// Sets a container's box for this step; returns whether the cells must be rebuilt: not
+    /// when the box is unchanged, nor when it stays within the grid's bounds, in the same
+    /// cells and no larger than a cell (a container tilting in place).
     pub(crate) fn set_box(&mut self, container: usize, min: DVec3, max: DVec3) -> bool {
-        let changed = self.boxes[container] != (min, max);
+        let old = self.boxes[container];
         self.boxes[container] = (min, max);
-        changed
+        if old == (min, max) {
+            return false;
+        }
+        let (lo, hi) = self.bounds;
+        let fits = min.cmpge(lo).all()
+            && max.cmple(hi).all()
+            && (max.x - min.x).max(max.z - min.z) <= self.cell;
+        !(self.built && fits && self.cell_range(old.0, old.1) == self.cell_range(min, max))
     }
 
     /// Container `container`'s box for this step.
@@ -63,6 +75,7 @@ impl Grid {
             extent = extent.max(hi.x - lo.x).max(hi.z - lo.z);
         }
         self.bounds = (min, max);
+        self.built = true;
         if self.boxes.is_empty() {
             return;
         }

@@ -59,9 +59,9 @@ struct WallHit {
 }
 
 /// Each container's world box swept over the step, into the broad phase (rebuilt only when a
-/// box changed: containers at rest keep theirs).
+/// box changed cells: containers at rest keep theirs).
 pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
-    let mut changed = false;
+    let mut rebuild = false;
     for (c, container) in containers.iter().enumerate() {
         let before = Sphere {
             center: container
@@ -71,9 +71,9 @@ pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
         };
         let (a_min, a_max) = sphere_box(before);
         let (b_min, b_max) = sphere_box(container.derived.sphere);
-        changed |= grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
+        rebuild |= grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
     }
-    if changed {
+    if rebuild {
         grid.rebuild();
     }
 }

@@ -4,8 +4,10 @@
 //! air trapped above the mouth stops it (docs/model.md, section 3, item 7). Any container may
 //! be dipped into any other. Owns the host assignment of the current step, the implicit level
 //! solves and with them the levels the step ends with, and what a dipped container holds
-//! without pouring; takes the containers and its `Hosts`, nothing else.
+//! without pouring; takes the containers, its `Hosts` and the broad phase's grid (to find
+//! the containers that may touch), nothing else.
 
+use crate::broad_phase::Grid;
 use crate::container::Container;
 use crate::monotone_root;
 
@@ -30,6 +32,8 @@ pub(crate) struct Hosts {
     /// `exchanged[i]`: what container i's last exchange to a shared level left, so that a
     /// step in which nothing it depends on changed does not solve it again.
     exchanged: Vec<Option<Exchanged>>,
+    /// The containers whose boxes meet the one being assigned a host, in index order.
+    near: Vec<u32>,
 }
 
 /// What a dipped container's exchange to a shared level ended in.
@@ -57,6 +61,7 @@ impl Hosts {
             host_region: vec![0; containers],
             is_host: vec![false; containers],
             exchanged: vec![None; containers],
+            near: Vec::with_capacity(containers),
         }
     }
 
@@ -70,8 +75,9 @@ impl Hosts {
 }
 
 /// Assigns hosts, then lets liquid flow into dipped containers whose mouth is submerged.
-pub(crate) fn interact(containers: &mut [Container], hosts: &mut Hosts) {
-    assign_hosts(containers, hosts);
+/// `grid` holds the containers' boxes for this step.
+pub(crate) fn interact(containers: &mut [Container], hosts: &mut Hosts, grid: &mut Grid) {
+    assign_hosts(containers, hosts, grid);
     for container in containers.iter_mut() {
         container.end_dipped_state();
     }
@@ -103,13 +109,24 @@ pub(crate) fn settle_levels(containers: &mut [Container], hosts: &Hosts) -> u64 
 
 /// Container i is dipped into j (eq. 2.8) when the bottom of i is below j's surface and
 /// inside j's cavity. Each container has one host at most, and two containers are never
-/// each other's host.
-fn assign_hosts(containers: &[Container], hosts: &mut Hosts) {
+/// each other's host. The first host in index order wins; only containers whose boxes meet
+/// (from the grid) can be dipped into each other, so only those are tried.
+fn assign_hosts(containers: &[Container], hosts: &mut Hosts, grid: &mut Grid) {
     hosts.host_of.fill(NO_HOST);
     hosts.is_host.fill(false);
     for (i, dipped) in containers.iter().enumerate() {
+        let (lo, hi) = grid.box_of(i);
+        hosts.near.clear();
+        let near = &mut hosts.near;
+        grid.for_each_near(lo, hi, |j| near.push(j as u32));
+        if hosts.near.len() < 2 {
+            continue;
+        }
+        hosts.near.sort_unstable();
         let lowest = dipped.lowest_point_world();
-        for (j, host) in containers.iter().enumerate() {
+        for k in 0..hosts.near.len() {
+            let j = hosts.near[k] as usize;
+            let host = &containers[j];
             if host.derived.surface_y.is_none() && !host.is_concave() {
                 continue;
             }

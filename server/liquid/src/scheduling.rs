@@ -76,9 +76,20 @@ fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f
     (path, t)
 }
 
+/// How closely `step_reaching` looks.
+#[derive(Clone, Copy, PartialEq)]
+enum Reach {
+    /// The container's regions, if the path enters its enclosing box.
+    Regions,
+    /// Its enclosing box only: for a container that is moving, near which a particle is
+    /// tested whenever its chord meets the swept box anyway.
+    EnclosingBox,
+}
+
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
 /// `container`'s regions at its current pose, or any step from `bound` on when it cannot
 /// before `bound`. The container's enclosing box is tried first: most paths never enter it.
+#[allow(clippy::too_many_arguments)] // the path, its container, the clock and the bound
 fn step_reaching(
     container: &Container,
     hull: &Hull,
@@ -87,6 +98,7 @@ fn step_reaching(
     clock: StepClock,
     physics: &Physics,
     bound: u64,
+    reach: Reach,
 ) -> u64 {
     let dt = physics.dt;
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
@@ -98,16 +110,24 @@ fn step_reaching(
     };
     let sphere = container.derived.sphere;
     let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
-    let box_planes = [DVec3::X, DVec3::Y, DVec3::Z].into_iter().flat_map(|axis| {
-        let centre = axis.dot(sphere.center);
-        [
-            (axis, centre + sphere.radius),
-            (-axis, sphere.radius - centre),
-        ]
-    });
-    let enters_box = earliest_inside(path, box_planes, inflate, (0.0, until));
+    let (lo, hi) = (
+        sphere.center - DVec3::splat(sphere.radius),
+        sphere.center + DVec3::splat(sphere.radius),
+    );
+    let box_planes = [
+        (DVec3::X, hi.x),
+        (DVec3::Y, hi.y),
+        (DVec3::Z, hi.z),
+        (DVec3::NEG_X, -lo.x),
+        (DVec3::NEG_Y, -lo.y),
+        (DVec3::NEG_Z, -lo.z),
+    ];
+    let enters_box = earliest_inside(path, box_planes.iter().copied(), inflate, (0.0, until));
     if enters_box > until {
         return step_at(enters_box).max(bound);
+    }
+    if reach == Reach::EnclosingBox {
+        return step_at(enters_box);
     }
     let pose = container.pose;
     let turn = pose.orientation.inverse();
@@ -188,6 +208,7 @@ pub(crate) fn schedule(
             clock,
             physics,
             due,
+            Reach::Regions,
         ));
     });
     flight.due.set(i, due);
@@ -213,7 +234,8 @@ pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepR
 
 /// For every container that moved in this step: the particles whose chord over the step meets
 /// its swept box join the step's list to test, and the others filed near it have their event
-/// brought forward to when they can reach it at its new pose.
+/// brought forward to when they can enter its enclosing box at its new pose (then they are
+/// tested and scheduled against its regions, or it moved again and tests them anyway).
 pub(crate) fn take_near_moved(
     flight: &mut Flight,
     containers: &[Container],
@@ -248,7 +270,16 @@ pub(crate) fn take_near_moved(
             }
             let (path, t) = path_of(flight, i, next.start, gravity);
             let due = flight.due.due(i).unwrap_or(NEVER);
-            let reach = step_reaching(container, &hulls[c], &path, t, next, physics, due);
+            let reach = step_reaching(
+                container,
+                &hulls[c],
+                &path,
+                t,
+                next,
+                physics,
+                due,
+                Reach::EnclosingBox,
+            );
             if reach < due {
                 flight.due.set(i, reach);
             }

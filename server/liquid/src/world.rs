@@ -295,7 +295,7 @@ impl World {
             },
             clock,
         );
-        dipping::interact(&mut self.containers, &mut self.hosts);
+        dipping::interact(&mut self.containers, &mut self.hosts, &mut self.grid);
         // Section 4: flow between a concave container's regions and their levels (3.2-3.5,
         // 3.14-3.16) before the outflow from the mouth.
         for container in &mut self.containers {
