@@ -1,38 +1,44 @@
 //! The particles' next events in order of step: a wheel of buckets, one per coming step for the
 //! next `WHEEL` steps, and a list of those due later, sorted into the wheel a half turn at a
 //! time. A step takes its bucket without looking at any other particle; a particle's event
-//! moves in O(1). Indices follow the particle store: when the store moves its last particle
-//! into a freed slot, the queue does too. Owns the order only; what is due when is
-//! `scheduling`'s business. Buckets keep their capacity (no allocation once grown).
+//! moves in O(1). Buckets are doubly linked lists through arrays beside the particle store, so
+//! nothing grows but with the particles. Indices follow the store: when it moves its last
+//! particle into a freed slot, the queue does too. Owns the order only; what is due when is
+//! `scheduling`'s business.
 
-/// Steps the wheel holds ahead (a power of two); a particle due later waits in `far`.
+/// Steps the wheel holds ahead (a power of two); a particle due later waits in the far list.
 const WHEEL: u64 = 4096;
 const HALF: u64 = WHEEL / 2;
-/// A particle not in the queue.
-const OUT: u32 = u32::MAX;
+/// No particle: the end of a list.
+const NONE: u32 = u32::MAX;
+/// The list of particles due beyond the wheel, after the wheel's buckets.
+const FAR: usize = WHEEL as usize;
 
 #[derive(Clone, Debug)]
 pub(crate) struct DueQueue {
-    /// `buckets[s % WHEEL]`: the particles due in step s, for s in `turn .. turn + WHEEL`.
-    buckets: Vec<Vec<u32>>,
-    /// Particles due in `turn + WHEEL` or later.
-    far: Vec<u32>,
+    /// `heads[s % WHEEL]`: the first particle due in step s, for s in `turn .. turn + WHEEL`;
+    /// `heads[FAR]`: the first due later.
+    heads: Vec<u32>,
     /// The first step of the wheel's current half turn (a multiple of `HALF`).
     turn: u64,
-    /// Each particle's due step (meaningful while it is in the queue).
+    /// Each particle's due step (meaningful while it is queued).
     step: Vec<u64>,
-    /// Each particle's place in its bucket or in `far`, or `OUT`.
-    place: Vec<u32>,
+    /// Each particle's neighbours in its list.
+    prev: Vec<u32>,
+    next: Vec<u32>,
+    /// Each particle's list, or `NONE` when it is not queued.
+    list: Vec<u32>,
 }
 
 impl Default for DueQueue {
     fn default() -> DueQueue {
         DueQueue {
-            buckets: vec![Vec::new(); WHEEL as usize],
-            far: Vec::new(),
+            heads: vec![NONE; FAR + 1],
             turn: 0,
             step: Vec::new(),
-            place: Vec::new(),
+            prev: Vec::new(),
+            next: Vec::new(),
+            list: Vec::new(),
         }
     }
 }
@@ -41,31 +47,60 @@ impl DueQueue {
     /// Makes room for the particle appended to the store, not yet due.
     pub(crate) fn push_particle(&mut self) {
         self.step.push(0);
-        self.place.push(OUT);
+        self.prev.push(NONE);
+        self.next.push(NONE);
+        self.list.push(NONE);
     }
 
     /// The list a particle due in `step` belongs in.
-    fn list(&mut self, step: u64) -> &mut Vec<u32> {
+    fn list_of(&self, step: u64) -> usize {
         if step < self.turn + WHEEL {
-            &mut self.buckets[(step % WHEEL) as usize]
+            (step % WHEEL) as usize
         } else {
-            &mut self.far
+            FAR
         }
     }
 
-    /// Particle `i` is next due in `step` (not before the wheel's current step).
+    fn link(&mut self, i: usize, list: usize) {
+        let head = self.heads[list];
+        self.prev[i] = NONE;
+        self.next[i] = head;
+        if head != NONE {
+            self.prev[head as usize] = i as u32;
+        }
+        self.heads[list] = i as u32;
+        self.list[i] = list as u32;
+    }
+
+    /// Takes particle `i` out of the queue (it stays in the store).
+    pub(crate) fn take(&mut self, i: usize) {
+        let list = self.list[i];
+        if list == NONE {
+            return;
+        }
+        let (prev, next) = (self.prev[i], self.next[i]);
+        if prev == NONE {
+            self.heads[list as usize] = next;
+        } else {
+            self.next[prev as usize] = next;
+        }
+        if next != NONE {
+            self.prev[next as usize] = prev;
+        }
+        self.list[i] = NONE;
+    }
+
+    /// Particle `i` is next due in `step` (not before the wheel's current half turn).
     pub(crate) fn set(&mut self, i: usize, step: u64) {
         self.take(i);
         let step = step.max(self.turn);
         self.step[i] = step;
-        let list = self.list(step);
-        list.push(i as u32);
-        self.place[i] = (list.len() - 1) as u32;
+        self.link(i, self.list_of(step));
     }
 
-    /// Particle `i`'s due step, if it is in the queue.
+    /// Particle `i`'s due step, if it is queued.
     pub(crate) fn due(&self, i: usize) -> Option<u64> {
-        (self.place[i] != OUT).then(|| self.step[i])
+        (self.list[i] != NONE).then(|| self.step[i])
     }
 
     /// Takes out every particle due in `step` and hands each to `visit`. Steps come one after
@@ -73,13 +108,14 @@ impl DueQueue {
     pub(crate) fn take_due(&mut self, step: u64, mut visit: impl FnMut(usize)) {
         self.advance_to(step);
         let bucket = (step % WHEEL) as usize;
-        let mut due = std::mem::take(&mut self.buckets[bucket]);
-        for &i in &due {
-            self.place[i as usize] = OUT;
+        let mut i = self.heads[bucket];
+        self.heads[bucket] = NONE;
+        while i != NONE {
+            let next = self.next[i as usize];
+            self.list[i as usize] = NONE;
             visit(i as usize);
+            i = next;
         }
-        due.clear();
-        self.buckets[bucket] = due;
     }
 
     /// Turns the wheel on to the half turn holding `step`, sorting in what became near.
@@ -89,34 +125,15 @@ impl DueQueue {
             return;
         }
         self.turn = turn;
-        let mut k = 0;
-        while k < self.far.len() {
-            let i = self.far[k] as usize;
-            if self.step[i] < self.turn + WHEEL {
-                self.far.swap_remove(k);
-                if let Some(&moved) = self.far.get(k) {
-                    self.place[moved as usize] = k as u32;
-                }
-                let list = &mut self.buckets[(self.step[i] % WHEEL) as usize];
-                list.push(i as u32);
-                self.place[i] = (list.len() - 1) as u32;
-            } else {
-                k += 1;
+        let mut i = self.heads[FAR];
+        while i != NONE {
+            let next = self.next[i as usize];
+            let list = self.list_of(self.step[i as usize]);
+            if list != FAR {
+                self.take(i as usize);
+                self.link(i as usize, list);
             }
-        }
-    }
-
-    /// Takes particle `i` out of the queue (it stays in the store).
-    pub(crate) fn take(&mut self, i: usize) {
-        let at = self.place[i];
-        if at == OUT {
-            return;
-        }
-        self.place[i] = OUT;
-        let list = self.list(self.step[i]);
-        list.swap_remove(at as usize);
-        if let Some(&moved) = list.get(at as usize) {
-            self.place[moved as usize] = at;
+            i = next;
         }
     }
 
@@ -125,15 +142,27 @@ impl DueQueue {
         self.take(i);
         let last = self.step.len() - 1;
         if i != last {
+            let list = self.list[last];
+            let (prev, next) = (self.prev[last], self.next[last]);
             self.step[i] = self.step[last];
-            self.place[i] = self.place[last];
-            if self.place[i] != OUT {
-                let at = self.place[i] as usize;
-                self.list(self.step[i])[at] = i as u32;
+            self.prev[i] = prev;
+            self.next[i] = next;
+            self.list[i] = list;
+            if list != NONE {
+                if prev == NONE {
+                    self.heads[list as usize] = i as u32;
+                } else {
+                    self.next[prev as usize] = i as u32;
+                }
+                if next != NONE {
+                    self.prev[next as usize] = i as u32;
+                }
             }
         }
         self.step.pop();
-        self.place.pop();
+        self.prev.pop();
+        self.next.pop();
+        self.list.pop();
     }
 }
 

@@ -32,6 +32,9 @@ fn step_and_pose_input_do_not_allocate_after_warm_up() {
         "{allocations} allocations in 4,000 steps after warm-up"
     );
     assert!(world.ledger().emitted_ml > 0.0 && world.report().deflections > 0);
+    // The particles' events and filed paths were reused too, near the moving cup and not.
+    let report = world.report();
+    assert!(report.particles_near_moved > 0 && report.particle_events_due > 0);
 
     // Concave containers (section 4) too, in the same test: the counter is global, so a
     // second test running in parallel would count this one's allocations.

@@ -321,3 +321,127 @@ fn the_random_scenes_reach_every_kind_of_event() {
         direct.particles_touched
     );
 }
+
+/// The same inputs give the same world bit for bit, in the same order: events as they
+/// happened and the particle store slot by slot, not only as sets.
+#[test]
+fn the_event_driven_world_is_deterministic_in_order() {
+    for seed in [3, 4, 5] {
+        let mut dice = Dice(seed);
+        let scene = random_scene(&mut dice);
+        let mut a = World::new(&scene).unwrap();
+        let mut b = World::new(&scene).unwrap();
+        let mut drive = Drive::new(&a);
+        for step in 0..600 {
+            for (c, pose) in drive.poses(step, &a, &mut dice) {
+                a.set_pose(c, pose).unwrap();
+                b.set_pose(c, pose).unwrap();
+            }
+            a.step();
+            b.step();
+            assert_eq!(a.events(), b.events(), "seed {seed} step {step}");
+            let (pa, pb) = (a.particles(), b.particles());
+            assert_eq!(
+                (&pa.id, &pa.p0, &pa.v0, &pa.t0),
+                (&pb.id, &pb.p0, &pb.v0, &pb.t0)
+            );
+            assert_eq!(a.report(), b.report());
+        }
+    }
+}
+
+/// A stream 2 m tall into a fixed cup, and a second cup that is carried under the stream
+/// and back, resting between: many particles in flight, few near anything.
+fn busy_scene() -> World {
+    let cup = |id: &str, x: f64, movable: bool| ContainerSpec {
+        id: id.into(),
+        movable,
+        shape: Shape::Cylinder {
+            radius: 0.04,
+            height: 0.1,
+            segments: 12,
+        },
+        pose: Pose::new(DVec3::new(x, 0.5, 0.0), DQuat::IDENTITY),
+        volume_ml: 0.0,
+        gas_tight_walls: false,
+    };
+    let scene = Scene {
+        containers: vec![cup("fixed", 0.0, false), cup("carried", 0.3, true)],
+        sources: vec![SourceSpec {
+            id: "tap".into(),
+            position: DVec3::new(0.0, 2.5, 0.0),
+            velocity: DVec3::ZERO,
+            rate_ml_per_s: 300.0,
+            on: true,
+        }],
+        outflow: OutflowLaw::Instant,
+        ..Scene::default()
+    };
+    World::new(&scene).unwrap()
+}
+
+/// Where the carried cup is at `step`: resting aside, carried in under the stream at 1 m/s
+/// (mouth below the fixed cup's, level), held there, carried back.
+fn carried(step: u64) -> Pose {
+    let phase = step % 1_200;
+    let x = match phase {
+        0..300 => 0.3,
+        300..600 => 0.3 - 0.3 * (phase - 300) as f64 / 300.0 + 0.05 * ((phase as f64) * 0.1).sin(),
+        600..900 => 0.0,
+        _ => 0.3 * (phase - 900) as f64 / 300.0,
+    };
+    Pose::new(DVec3::new(x, 0.3, 0.0), DQuat::IDENTITY)
+}
+
+/// `StepReport` counts the particles a step touches: each step, exactly the events due plus
+/// the particles near a container that moved; far fewer than are in flight; none near a
+/// move in a step in which nothing moved. The direct check touches every particle, and
+/// both end with the same ledger.
+#[test]
+fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
+    let mut world = busy_scene();
+    let mut direct = busy_scene();
+    direct.set_particle_check(ParticleCheck::EveryParticle);
+    let (mut touched, mut in_flight, mut near_in_motion) = (0u64, 0u64, 0u64);
+    for step in 0..3_600 {
+        let before = world.report();
+        let (direct_before, flying_before) = (direct.report(), direct.particles().len() as u64);
+        let pose = carried(step);
+        let moves = pose != world.containers()[1].pose();
+        world.set_pose(1, pose).unwrap();
+        direct.set_pose(1, pose).unwrap();
+        world.step();
+        direct.step();
+        let after = world.report();
+        let d = |f: fn(&StepReport) -> u64| f(&after) - f(&before);
+        assert_eq!(
+            d(|r| r.particles_touched),
+            d(|r| r.particle_events_due) + d(|r| r.particles_near_moved),
+            "step {step}"
+        );
+        if !moves {
+            assert_eq!(
+                d(|r| r.particles_near_moved),
+                0,
+                "step {step}: nothing moved"
+            );
+        }
+        near_in_motion += d(|r| r.particles_near_moved);
+        if step >= 1_200 {
+            touched += d(|r| r.particles_touched);
+            in_flight += world.particles().len() as u64;
+        }
+        // The direct check touches every particle in flight, and those the taps add.
+        let direct_touched = direct.report().particles_touched - direct_before.particles_touched;
+        assert!(direct_touched >= flying_before, "step {step}");
+    }
+    assert_eq!(world.ledger(), direct.ledger());
+    assert!(
+        near_in_motion > 1_000,
+        "the carried cup met the stream: {near_in_motion}"
+    );
+    assert!(
+        touched * 20 < in_flight,
+        "{touched} particle tests for {in_flight} particle-steps in flight"
+    );
+}
