@@ -94,19 +94,14 @@ pub(crate) fn earliest_inside(
 /// The earliest τ ≥ `from` at which the parabola has moved `reach` or more from where it is at
 /// `from` along the x or the z axis (the ground plane's axes), or infinity.
 pub(crate) fn leaves_column(path: &Parabola, reach: f64, from: f64) -> f64 {
-    let start = path.at(from);
     let mut first = f64::INFINITY;
     for axis in [DVec3::X, DVec3::Z] {
-        let at = axis.dot(start);
-        // x ≥ at + reach, written -x ≤ -(at + reach); and x ≤ at - reach.
-        for (n, d) in [(-axis, -(at + reach)), (axis, at - reach)] {
-            first = first.min(earliest_inside(
-                path,
-                std::iter::once((n, d)),
-                0.0,
-                (from, f64::INFINITY),
-            ));
-        }
+        let (a, b) = (0.5 * axis.dot(path.g), axis.dot(path.v));
+        let moved = axis.dot(path.at(from) - path.p);
+        // x(τ) - x(from) ≥ reach, written -(…) ≤ 0; and x(τ) - x(from) ≤ -reach.
+        first = first
+            .min(next_inside(-a, -b, moved + reach, from))
+            .min(next_inside(a, b, reach - moved, from));
     }
     first
 }

@@ -173,9 +173,9 @@ pub(crate) fn schedule(
         (0.0, f64::INFINITY),
     );
     let mut due = step_at(ground);
-    // Filed until it has moved half a column sideways (its box then spans at most one column
-    // each way), or until just after it lands.
-    let filed_for = leaves_column(&path, 0.5 * flight.tracks_column(), 0.0).min(ground + 2.0 * dt);
+    // Filed until it has moved a column sideways (its box then spans two columns each way at
+    // most, or it is filed as wide), or until just after it lands.
+    let filed_for = leaves_column(&path, flight.tracks_column(), 0.0).min(ground + 2.0 * dt);
     if t + filed_for < clock.start + 2.0 * dt {
         // Too fast to file for two steps: tested every step, a candidate for every move.
         flight.tracks.file_wide(i);

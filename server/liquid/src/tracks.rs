@@ -2,8 +2,8 @@
 //! stays in until its next event, filed under the square columns of space that box touches,
 //! so that a container that moves finds the particles whose paths cross its column without
 //! looking at the others. Columns are hashed into a fixed table of buckets (a collision only
-//! adds candidates). A box is at most one column wide each way, so a particle is filed under at
-//! most four; a particle too fast for that is "wide", a candidate for every query.
+//! adds candidates). A particle is filed under at most 2 × 2 columns; one whose box is wider
+//! (too fast, or bent sideways by a tilted gravity) is "wide", a candidate for every query.
 //! Indices follow the particle store, as in `due_queue`. Owns the filing only; how long a
 //! box holds is `scheduling`'s business. Grows to the particle count and is reused.
 
