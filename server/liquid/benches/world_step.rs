@@ -4,7 +4,9 @@
 //! bench thread's CPU time (the machine is shared: waiting for a core is not the world's cost).
 
 use glam::{DQuat, DVec3};
-use liquid::{BoxRegion, ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
+use liquid::{
+    BoxRegion, ContainerSpec, OutflowLaw, ParticleCheck, Pose, Scene, Shape, SourceSpec, World,
+};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -106,7 +108,19 @@ fn steps_per_second(
     duration: Duration,
     moving: Option<usize>,
 ) -> (f64, usize) {
+    steps_per_second_checking(scene, warm_up, duration, moving, ParticleCheck::Events)
+}
+
+/// `steps_per_second` with the given particle check.
+fn steps_per_second_checking(
+    scene: &Scene,
+    warm_up: usize,
+    duration: Duration,
+    moving: Option<usize>,
+    check: ParticleCheck,
+) -> (f64, usize) {
     let mut world = World::new(scene).expect("bench scene is valid");
+    world.set_particle_check(check);
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
@@ -128,16 +142,17 @@ fn steps_per_second(
 
 /// The work the shortcuts leave, per step over `steps` after `warm_up`, beside the work
 /// without them: (particle-container pairs without a broad phase, pairs tested; containers,
-/// pose derivations, level solves).
-fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usize>) -> [f64; 5] {
+/// pose derivations, level solves; particles in flight, particles tested).
+fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usize>) -> [f64; 7] {
     let mut world = World::new(scene).expect("bench scene is valid");
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
     let before = world.report();
-    let mut pairs = 0.0;
+    let (mut pairs, mut flying) = (0.0, 0.0);
     for step in 0..steps as u64 {
         pairs += (world.particles().len() * world.containers().len()) as f64;
+        flying += world.particles().len() as f64;
         drive(&mut world, moving, warm_up as u64 + step);
     }
     let after = world.report();
@@ -148,6 +163,8 @@ fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usi
         world.containers().len() as f64,
         per(after.pose_derivations, before.pose_derivations),
         per(after.level_solves, before.level_solves),
+        flying / steps as f64,
+        per(after.particles_touched, before.particles_touched),
     ]
 }
 
@@ -323,8 +340,10 @@ fn rows() -> Vec<Row> {
 
 fn goals_table(duration: Duration, filter: Option<&str>) {
     println!("## Goals (issue 13), this run\n");
-    println!("| what | now | goal | met | particles in flight |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "| what | now | goal | met | direct check of every particle (this run) | particles in flight |"
+    );
+    println!("|---|---|---|---|---|---|");
     for row in rows() {
         if filter.is_some_and(|f| !row.name.contains(f)) {
             continue;
@@ -442,18 +461,18 @@ fn other_tables(duration: Duration) {
 
     println!("\n## What the shortcuts save (work per step, counted by the world)\n");
     println!(
-        "| scene | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
+        "| scene | particles in flight | particles tested (events) | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for (name, scene, moving) in [
         ("thesis, movable cup tilting", thesis_scene(), Some(1)),
         ("thesis, both cups at rest", thesis_scene(), None),
         ("100 cups, the first tilting", cup_grid(100), Some(0)),
     ] {
-        let [pairs, tested, containers, poses, levels] =
+        let [pairs, tested, containers, poses, levels, flying, touched] =
             work_per_step(&scene, 2_000, 2_000, moving);
         println!(
-            "| {name} | {pairs:.0} | {tested:.1} ({:.1}× fewer) | {containers:.0} | {poses:.2} | {levels:.2} |",
+            "| {name} | {flying:.0} | {touched:.1} | {pairs:.0} | {tested:.1} ({:.1}× fewer) | {containers:.0} | {poses:.2} | {levels:.2} |",
             pairs / tested.max(1e-9)
         );
     }
