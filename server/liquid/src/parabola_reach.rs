@@ -68,27 +68,29 @@ pub(crate) fn earliest_inside(
     (from, until): (f64, f64),
 ) -> f64 {
     let mut t = from;
-    loop {
-        let mut advanced = false;
-        for (n, d) in planes.clone() {
-            let next = next_inside(
-                0.5 * n.dot(path.g),
-                n.dot(path.v),
-                n.dot(path.p) - d - inflate,
-                t,
-            );
-            if next > t {
-                t = next;
-                advanced = true;
-                if t > until {
-                    return t;
-                }
+    // Round and round the planes until every plane since the last that moved `t` holds it.
+    let count = planes.clone().count();
+    let mut holding = 0;
+    for (n, d) in planes.cycle() {
+        let next = next_inside(
+            0.5 * n.dot(path.g),
+            n.dot(path.v),
+            n.dot(path.p) - d - inflate,
+            t,
+        );
+        if next > t {
+            t = next;
+            holding = 0;
+            if t > until {
+                return t;
             }
         }
-        if !advanced {
+        holding += 1;
+        if holding >= count {
             return t;
         }
     }
+    t
 }
 
 /// The earliest τ ≥ `from` at which the parabola has moved `reach` or more from where it is at
