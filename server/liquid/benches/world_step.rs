@@ -4,9 +4,7 @@
 //! bench thread's CPU time (the machine is shared: waiting for a core is not the world's cost).
 
 use glam::{DQuat, DVec3};
-use liquid::{
-    BoxRegion, ContainerSpec, OutflowLaw, ParticleCheck, Pose, Scene, Shape, SourceSpec, World,
-};
+use liquid::{BoxRegion, ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -108,19 +106,7 @@ fn steps_per_second(
     duration: Duration,
     moving: Option<usize>,
 ) -> (f64, usize) {
-    steps_per_second_checking(scene, warm_up, duration, moving, ParticleCheck::Events)
-}
-
-/// `steps_per_second` with the given particle check.
-fn steps_per_second_checking(
-    scene: &Scene,
-    warm_up: usize,
-    duration: Duration,
-    moving: Option<usize>,
-    check: ParticleCheck,
-) -> (f64, usize) {
     let mut world = World::new(scene).expect("bench scene is valid");
-    world.set_particle_check(check);
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
@@ -340,10 +326,8 @@ fn rows() -> Vec<Row> {
 
 fn goals_table(duration: Duration, filter: Option<&str>) {
     println!("## Goals (issue 13), this run\n");
-    println!(
-        "| what | now | goal | met | direct check of every particle (this run) | particles in flight |"
-    );
-    println!("|---|---|---|---|---|---|");
+    println!("| what | now | goal | met | particles in flight |");
+    println!("|---|---|---|---|---|");
     for row in rows() {
         if filter.is_some_and(|f| !row.name.contains(f)) {
             continue;
