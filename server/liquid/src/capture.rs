@@ -81,10 +81,11 @@ pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
 /// The first face the particle's path crosses among the containers near it, tested in each
 /// container's moving frame: from its pose at the start of the step to its pose at the end.
 /// The mouth of container `closed_mouth` (`NO_ORIGIN` for none) does not capture it.
+/// `near_moving` is set when one of the containers near the path moved in this step.
 fn first_hit(
     containers: &[Container],
     grid: &mut Grid,
-    tests: &mut u64,
+    (tests, near_moving): (&mut u64, &mut bool),
     (a, b): (DVec3, DVec3),
     closed_mouth: u32,
 ) -> Option<Hit> {
@@ -93,6 +94,7 @@ fn first_hit(
         let mouth_open = closed_mouth != c as u32;
         *tests += 1;
         let container = &containers[c];
+        *near_moving |= container.moved();
         let a_local = container.pose_before.to_local(a);
         let b_local = container.pose.to_local(b);
         // Each region is convex: the path's first entry into the container is the first
@@ -188,9 +190,16 @@ pub(crate) fn advance_particles(
         match advance_one(containers, flight, grid, report, physics, i, clock) {
             Fate::Gone => {}
             Fate::Landed => spilled += 1,
-            Fate::Flying => {
-                scheduling::schedule(flight, i, containers, hulls, grid, physics, next);
-            }
+            // Beside a moving container it is tested again next step, as it would be if the
+            // container moves on; finding its event against containers could only say so.
+            Fate::Flying { near_moving } => scheduling::schedule(
+                flight,
+                i,
+                (containers, hulls, grid),
+                physics,
+                next,
+                near_moving,
+            ),
         }
     }
     spilled
@@ -199,7 +208,10 @@ pub(crate) fn advance_particles(
 enum Fate {
     Gone,
     Landed,
-    Flying,
+    /// Still in flight; `near_moving` when its path met a container that moved.
+    Flying {
+        near_moving: bool,
+    },
 }
 
 /// Tests particle `i`'s path over the step against the containers near it and the ground.
@@ -225,7 +237,8 @@ fn advance_one(
     } else {
         NO_ORIGIN
     };
-    let tests = &mut report.narrow_phase_tests;
+    let mut near_moving = false;
+    let tests = (&mut report.narrow_phase_tests, &mut near_moving);
     match first_hit(containers, grid, tests, (a, b), closed_mouth) {
         Some(Hit::Mouth { container }) => {
             let into = &mut containers[container];
@@ -245,7 +258,7 @@ fn advance_one(
         flight.land(i);
         return Fate::Landed;
     }
-    Fate::Flying
+    Fate::Flying { near_moving }
 }
 
 /// A particle that strikes an outer wall stops there and slides off: it restarts at the point

@@ -150,16 +150,16 @@ fn step_reaching(
     first
 }
 
-/// Finds particle `i`'s next event from the step `clock` on and files its coming path. The
+/// Finds particle `i`'s next event from the step `clock` on and files its coming path; with
+/// `at_once`, makes it due in `clock`'s step without looking for containers (still filed). The
 /// containers' boxes must be in `grid` for this step.
 pub(crate) fn schedule(
     flight: &mut Flight,
     i: usize,
-    containers: &[Container],
-    hulls: &[Hull],
-    grid: &mut Grid,
+    (containers, hulls, grid): (&[Container], &[Hull], &mut Grid),
     physics: &Physics,
     clock: StepClock,
+    at_once: bool,
 ) {
     let (path, t) = path_of(flight, i, clock.start, physics.gravity);
     let dt = physics.dt;
@@ -198,19 +198,25 @@ pub(crate) fn schedule(
     if filed_for.is_finite() {
         due = due.min(step_at(filed_for).saturating_sub(1).max(clock.step));
     }
+    if at_once {
+        due = clock.step;
+    }
     let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
-    grid.for_each_near(grid_lo, grid_hi, |c| {
-        due = due.min(step_reaching(
-            &containers[c],
-            &hulls[c],
-            &path,
-            t,
-            clock,
-            physics,
-            due,
-            Reach::Regions,
-        ));
-    });
+    // Nothing comes before the step it is due in already.
+    if due > clock.step {
+        grid.for_each_near(grid_lo, grid_hi, |c| {
+            due = due.min(step_reaching(
+                &containers[c],
+                &hulls[c],
+                &path,
+                t,
+                clock,
+                physics,
+                due,
+                Reach::Regions,
+            ));
+        });
+    }
     flight.due.set(i, due);
     flight.tracks.file(i, lo, hi);
 }

@@ -327,11 +327,10 @@ impl World {
             scheduling::schedule(
                 &mut self.flight,
                 i,
-                &self.containers,
-                &self.hulls,
-                &mut self.grid,
+                (&self.containers, &self.hulls, &mut self.grid),
                 &self.physics,
                 clock,
+                false,
             );
         }
         self.flight.unscheduled_from = self.flight.particles.len();

@@ -437,7 +437,7 @@ fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
     }
     assert_eq!(world.ledger(), direct.ledger());
     assert!(
-        near_in_motion > 1_000,
+        near_in_motion > 200,
         "the carried cup met the stream: {near_in_motion}"
     );
     assert!(
