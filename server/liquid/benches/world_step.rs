@@ -1,6 +1,7 @@
 //! Steps per second of the world: the thesis's convex and concave scenes (sections 4-5) and how
 //! the cost grows with particles in flight, with containers and with regions per container.
-//! Run with `cargo bench -p liquid --bench world_step`; prints markdown tables.
+//! Run with `cargo bench -p liquid --bench world_step`; prints markdown tables. Times are the
+//! bench thread's CPU time (the machine is shared: waiting for a core is not the world's cost).
 
 use glam::{DQuat, DVec3};
 use liquid::{BoxRegion, ContainerSpec, OutflowLaw, Pose, Scene, Shape, SourceSpec, World};
@@ -87,7 +88,18 @@ fn drive(world: &mut World, moving: Option<usize>, step: u64) {
     world.step();
 }
 
-/// Steps per second over at least `duration` after `warm_up` steps (see `drive`).
+/// This thread's time on a CPU so far: the machine is shared, so the benchmark counts the
+/// time the world ran, not the time it waited for a core. Wall time where Linux's
+/// `/proc/thread-self/schedstat` is missing.
+fn cpu_time(wall_origin: Instant) -> Duration {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .map_or_else(|| wall_origin.elapsed(), Duration::from_nanos)
+}
+
+/// Steps per CPU second over at least `duration` of CPU time after `warm_up` steps (see
+/// `drive`), and the particles in flight at the end.
 fn steps_per_second(
     scene: &Scene,
     warm_up: usize,
@@ -98,9 +110,10 @@ fn steps_per_second(
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
-    let start = Instant::now();
+    let origin = Instant::now();
+    let start = cpu_time(origin);
     let mut steps = 0u64;
-    while start.elapsed() < duration {
+    while cpu_time(origin) - start < duration {
         for _ in 0..100 {
             drive(&mut world, moving, warm_up as u64 + steps);
             steps += 1;
@@ -108,23 +121,24 @@ fn steps_per_second(
     }
     black_box(world.ledger());
     (
-        steps as f64 / start.elapsed().as_secs_f64(),
+        steps as f64 / (cpu_time(origin) - start).as_secs_f64(),
         world.particles().len(),
     )
 }
 
 /// The work the shortcuts leave, per step over `steps` after `warm_up`, beside the work
 /// without them: (particle-container pairs without a broad phase, pairs tested; containers,
-/// pose derivations, level solves).
-fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usize>) -> [f64; 5] {
+/// pose derivations, level solves; particles in flight, particles tested).
+fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usize>) -> [f64; 7] {
     let mut world = World::new(scene).expect("bench scene is valid");
     for step in 0..warm_up as u64 {
         drive(&mut world, moving, step);
     }
     let before = world.report();
-    let mut pairs = 0.0;
+    let (mut pairs, mut flying) = (0.0, 0.0);
     for step in 0..steps as u64 {
         pairs += (world.particles().len() * world.containers().len()) as f64;
+        flying += world.particles().len() as f64;
         drive(&mut world, moving, warm_up as u64 + step);
     }
     let after = world.report();
@@ -135,6 +149,8 @@ fn work_per_step(scene: &Scene, warm_up: usize, steps: usize, moving: Option<usi
         world.containers().len() as f64,
         per(after.pose_derivations, before.pose_derivations),
         per(after.level_solves, before.level_solves),
+        flying / steps as f64,
+        per(after.particles_touched, before.particles_touched),
     ]
 }
 
@@ -230,8 +246,133 @@ fn faces_and_regions(scene: &Scene) -> (usize, usize) {
     (faces, tree.len())
 }
 
+/// A tap 5 m up beside a cup at rest, at the rate that keeps `target` particles in the air.
+fn particles_beside_cup(target: f64) -> Scene {
+    // A 5 m fall takes ~1.01 s.
+    let fall_time = (2.0 * 5.0 / 9.81f64).sqrt();
+    Scene {
+        containers: vec![small_cup("cup", DVec3::new(1.0, 0.0, 0.0), true)],
+        sources: vec![tap(DVec3::new(0.0, 5.0, 0.0), target / (10.0 * fall_time))],
+        ground_y: 0.0,
+        ..Scene::default()
+    }
+}
+
+/// What a goal row measures, read off one timed run.
+#[derive(Clone, Copy)]
+enum Metric {
+    StepsPerSecond,
+    MicrosPerStep,
+}
+
+/// One row of the goals table: a scene, how it is driven and timed, and the goal.
+struct Row {
+    name: &'static str,
+    scene: fn() -> Scene,
+    /// The container that `drive` tilts, if any.
+    moving: Option<usize>,
+    warm_up: usize,
+    metric: Metric,
+    /// The goal, in the metric's unit: at least this many steps/s, or at most this many µs.
+    goal: f64,
+}
+
+/// 100,000 particles in the air beside a cup at rest (the "scaling with particles" scene).
+fn hundred_thousand_in_flight() -> Scene {
+    particles_beside_cup(100_000.0)
+}
+
+fn hundred_cups() -> Scene {
+    cup_grid(100)
+}
+
+/// The goals of issue 13, one row each; a new goal is one more entry.
+fn rows() -> Vec<Row> {
+    vec![
+        Row {
+            name: "thesis scene: 1 mL/step, N = 10, fixed + moving cup",
+            scene: thesis_scene,
+            moving: Some(1),
+            warm_up: 2_000,
+            metric: Metric::StepsPerSecond,
+            goal: 200_000.0,
+        },
+        Row {
+            name: "100,000 particles in flight beside a cup at rest",
+            scene: hundred_thousand_in_flight,
+            moving: None,
+            warm_up: 1_100,
+            metric: Metric::MicrosPerStep,
+            goal: 20.0,
+        },
+        Row {
+            name: "100 cups, one tilting, a 10 mL/s tap",
+            scene: hundred_cups,
+            moving: Some(0),
+            warm_up: 1_000,
+            metric: Metric::MicrosPerStep,
+            goal: 10.0,
+        },
+        Row {
+            name: "fixed flask + moving 16-segment bottle, 1 mL/step",
+            scene: flask_and_bottle_scene,
+            moving: Some(1),
+            warm_up: 2_000,
+            metric: Metric::StepsPerSecond,
+            goal: 50_000.0,
+        },
+    ]
+}
+
+fn goals_table(duration: Duration, filter: Option<&str>) {
+    println!("## Goals (issue 13), this run\n");
+    println!("| what | now | goal | met | particles in flight |");
+    println!("|---|---|---|---|---|");
+    for row in rows() {
+        if filter.is_some_and(|f| !row.name.contains(f)) {
+            continue;
+        }
+        let (rate, particles) = steps_per_second(&(row.scene)(), row.warm_up, duration, row.moving);
+        let (now, goal, met) = match row.metric {
+            Metric::StepsPerSecond => (
+                format!("{rate:.0} steps/s"),
+                format!("≥ {:.0} steps/s", row.goal),
+                rate >= row.goal,
+            ),
+            Metric::MicrosPerStep => {
+                let micros = 1e6 / rate;
+                (
+                    format!("{micros:.2} µs/step"),
+                    format!("≤ {:.0} µs/step", row.goal),
+                    micros <= row.goal,
+                )
+            }
+        };
+        let met = if met { "yes" } else { "no" };
+        println!("| {} | {now} | {goal} | {met} | {particles} |", row.name);
+    }
+}
+
+/// `cargo bench -p liquid --bench world_step [-- WORDS]`: with words, only the goal rows whose
+/// name contains them (for profiling one scene), and none of the other tables.
 fn main() {
     let duration = Duration::from_millis(1_500);
+    let filter: Option<String> = {
+        let words: Vec<String> = std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with("--"))
+            .collect();
+        (!words.is_empty()).then(|| words.join(" "))
+    };
+    goals_table(duration, filter.as_deref());
+    if filter.is_some() {
+        return;
+    }
+    println!();
+    other_tables(duration);
+}
+
+fn other_tables(duration: Duration) {
     println!("## The thesis's scenes (sections 4-5), one run\n");
     println!("| scene | regions | faces per container | steps/s | particles in flight | thesis |");
     println!("|---|---|---|---|---|---|");
@@ -281,14 +422,7 @@ fn main() {
     println!("| particles in flight | steps/s | µs per step | ns per particle-step |");
     println!("|---|---|---|---|");
     for target in [1_000.0, 10_000.0, 100_000.0] {
-        // A 5 m fall takes ~1.01 s: the rate that keeps `target` particles in the air.
-        let fall_time = (2.0 * 5.0 / 9.81f64).sqrt();
-        let scene = Scene {
-            containers: vec![small_cup("cup", DVec3::new(1.0, 0.0, 0.0), true)],
-            sources: vec![tap(DVec3::new(0.0, 5.0, 0.0), target / (10.0 * fall_time))],
-            ground_y: 0.0,
-            ..Scene::default()
-        };
+        let scene = particles_beside_cup(target);
         let (rate, particles) = steps_per_second(&scene, 1_100, duration, None);
         let micros = 1e6 / rate;
         println!(
@@ -311,18 +445,18 @@ fn main() {
 
     println!("\n## What the shortcuts save (work per step, counted by the world)\n");
     println!(
-        "| scene | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
+        "| scene | particles in flight | particles tested (events) | particle × container pairs | tested in detail (broad phase) | containers | poses derived | levels solved |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for (name, scene, moving) in [
         ("thesis, movable cup tilting", thesis_scene(), Some(1)),
         ("thesis, both cups at rest", thesis_scene(), None),
         ("100 cups, the first tilting", cup_grid(100), Some(0)),
     ] {
-        let [pairs, tested, containers, poses, levels] =
+        let [pairs, tested, containers, poses, levels, flying, touched] =
             work_per_step(&scene, 2_000, 2_000, moving);
         println!(
-            "| {name} | {pairs:.0} | {tested:.1} ({:.1}× fewer) | {containers:.0} | {poses:.2} | {levels:.2} |",
+            "| {name} | {flying:.0} | {touched:.1} | {pairs:.0} | {tested:.1} ({:.1}× fewer) | {containers:.0} | {poses:.2} | {levels:.2} |",
             pairs / tested.max(1e-9)
         );
     }

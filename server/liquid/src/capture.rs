@@ -3,16 +3,21 @@
 //! each container's moving frame, so fast tilts and fast streams cannot tunnel. A path on a
 //! face's plane is decided as one just outside it (`Cavity::segment_entry`): the boundary,
 //! and the mouth's rim, are outside.
-//! Volumes change only by whole particles here. Takes the containers, the flight, the broad
-//! phase's grid, the report and the physics, nothing else of the world.
+//! Volumes change only by whole particles here. Which particles a step tests is
+//! `scheduling`'s answer (or every particle, for the direct check); each is tested the same
+//! way, in falling index order, and scheduled again when it stays in flight. Takes the
+//! containers and their hulls, the flight, the broad phase's grid, the report and the
+//! physics, nothing else of the world.
 
 use crate::broad_phase::Grid;
 use crate::container::Container;
-use crate::flight::Flight;
+use crate::flight::{Flight, ParticleCheck};
 use crate::geometry::Sphere;
+use crate::hull::Hull;
 use crate::particles::NO_ORIGIN;
 use crate::physics::Physics;
 use crate::report::StepReport;
+use crate::scheduling::{self, StepClock};
 use glam::DVec3;
 
 /// How long a particle poured out of a container is ignored by that container's mouth. It
@@ -53,8 +58,10 @@ struct WallHit {
     face: u32,
 }
 
-/// Each container's world box swept over the step, into the broad phase.
-fn fill_grid(containers: &[Container], grid: &mut Grid) {
+/// Each container's world box swept over the step, into the broad phase (rebuilt only when a
+/// box changed cells: containers at rest keep theirs).
+pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
+    let mut rebuild = false;
     for (c, container) in containers.iter().enumerate() {
         let before = Sphere {
             center: container
@@ -64,18 +71,21 @@ fn fill_grid(containers: &[Container], grid: &mut Grid) {
         };
         let (a_min, a_max) = sphere_box(before);
         let (b_min, b_max) = sphere_box(container.derived.sphere);
-        grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
+        rebuild |= grid.set_box(c, a_min.min(b_min), a_max.max(b_max));
     }
-    grid.rebuild();
+    if rebuild {
+        grid.rebuild();
+    }
 }
 
 /// The first face the particle's path crosses among the containers near it, tested in each
 /// container's moving frame: from its pose at the start of the step to its pose at the end.
 /// The mouth of container `closed_mouth` (`NO_ORIGIN` for none) does not capture it.
+/// `near_moving` is set when one of the containers near the path moved in this step.
 fn first_hit(
     containers: &[Container],
     grid: &mut Grid,
-    tests: &mut u64,
+    (tests, near_moving): (&mut u64, &mut bool),
     (a, b): (DVec3, DVec3),
     closed_mouth: u32,
 ) -> Option<Hit> {
@@ -84,6 +94,7 @@ fn first_hit(
         let mouth_open = closed_mouth != c as u32;
         *tests += 1;
         let container = &containers[c];
+        *near_moving |= container.moved();
         let a_local = container.pose_before.to_local(a);
         let b_local = container.pose.to_local(b);
         // Each region is convex: the path's first entry into the container is the first
@@ -131,58 +142,123 @@ fn first_hit(
     best.map(|(_, hit)| hit)
 }
 
-/// Advances every particle from `start` to `end`; returns how many landed (spilled).
+/// The parts of the world a step's particle tests read.
+pub(crate) struct Scene<'a> {
+    pub hulls: &'a [Hull],
+    pub physics: &'a Physics,
+    pub check: ParticleCheck,
+}
+
+/// Advances the particles the step must test (every one, for `ParticleCheck::EveryParticle`)
+/// over the step; returns how many landed (spilled). The grid must hold this step's boxes.
 pub(crate) fn advance_particles(
     containers: &mut [Container],
     flight: &mut Flight,
     grid: &mut Grid,
     report: &mut StepReport,
-    physics: &Physics,
-    start: f64,
-    end: f64,
+    scene: Scene<'_>,
+    clock: StepClock,
 ) -> u64 {
-    fill_grid(containers, grid);
-    let gravity = physics.gravity;
-    let per_particle_ml = 1.0 / physics.particles_per_ml;
+    let Scene {
+        hulls,
+        physics,
+        check,
+    } = scene;
+    flight.touched.clear();
+    match check {
+        ParticleCheck::Events => {
+            scheduling::take_due(flight, clock, report);
+            scheduling::take_near_moved(flight, containers, hulls, grid, report, physics, clock);
+        }
+        ParticleCheck::EveryParticle => {
+            scheduling::take_due(flight, clock, report);
+            for i in 0..flight.particles.len() {
+                if !flight.is_touched(i, clock.step) {
+                    flight.touch(i, clock.step);
+                }
+            }
+        }
+    }
+    // Falling index order: a particle removed takes the last one's index, which is then
+    // behind the rest of the list.
+    flight.touched.sort_unstable_by(|a, b| b.cmp(a));
+    report.particles_touched += flight.touched.len() as u64;
+    let next = clock.next(physics.dt);
     let mut spilled = 0;
-    let mut i = 0;
-    while i < flight.particles.len() {
-        let particles = &flight.particles;
-        let from_time = start.max(particles.t0[i]);
-        let a = particles.position_at(i, from_time, gravity);
-        let mut b = particles.position_at(i, end, gravity);
-        // Liquid just poured from a container is not taken back by its mouth (2.19), but its
-        // walls still hold: skipping the whole container let poured liquid fall through a
-        // wall beneath the mouth (a flask's bulb) and join the liquid inside.
-        let closed_mouth = if end - particles.t0[i] < RECAPTURE_GRACE_S {
-            particles.origin[i]
-        } else {
-            NO_ORIGIN
-        };
-        let tests = &mut report.narrow_phase_tests;
-        match first_hit(containers, grid, tests, (a, b), closed_mouth) {
-            Some(Hit::Mouth { container }) => {
-                let into = &mut containers[container];
-                into.add_ml(into.mouth_region(), per_particle_ml);
-                flight.capture(i, container as u32);
-                continue;
-            }
-            Some(Hit::Wall(hit)) => {
-                let container = &containers[hit.container];
-                deflect(container, flight, physics, i, &hit, (from_time, end));
-                report.deflections += 1;
-                b = flight.particles.p0[i];
-            }
-            None => {}
+    for k in 0..flight.touched.len() {
+        let i = flight.touched[k] as usize;
+        match advance_one(containers, flight, grid, report, physics, i, clock) {
+            Fate::Gone => {}
+            Fate::Landed => spilled += 1,
+            // Beside a moving container it is tested again next step, as it would be if the
+            // container moves on; finding its event against containers could only say so.
+            Fate::Flying { near_moving } => scheduling::schedule(
+                flight,
+                i,
+                (containers, hulls, grid),
+                physics,
+                next,
+                near_moving,
+            ),
         }
-        if b.y < physics.ground_y {
-            flight.land(i);
-            spilled += 1;
-            continue;
-        }
-        i += 1;
     }
     spilled
+}
+
+enum Fate {
+    Gone,
+    Landed,
+    /// Still in flight; `near_moving` when its path met a container that moved.
+    Flying {
+        near_moving: bool,
+    },
+}
+
+/// Tests particle `i`'s path over the step against the containers near it and the ground.
+fn advance_one(
+    containers: &mut [Container],
+    flight: &mut Flight,
+    grid: &mut Grid,
+    report: &mut StepReport,
+    physics: &Physics,
+    i: usize,
+    StepClock { start, end, .. }: StepClock,
+) -> Fate {
+    let gravity = physics.gravity;
+    let particles = &flight.particles;
+    let from_time = start.max(particles.t0[i]);
+    let a = particles.position_at(i, from_time, gravity);
+    let mut b = particles.position_at(i, end, gravity);
+    // Liquid just poured from a container is not taken back by its mouth (2.19), but its
+    // walls still hold: skipping the whole container let poured liquid fall through a
+    // wall beneath the mouth (a flask's bulb) and join the liquid inside.
+    let closed_mouth = if end - particles.t0[i] < RECAPTURE_GRACE_S {
+        particles.origin[i]
+    } else {
+        NO_ORIGIN
+    };
+    let mut near_moving = false;
+    let tests = (&mut report.narrow_phase_tests, &mut near_moving);
+    match first_hit(containers, grid, tests, (a, b), closed_mouth) {
+        Some(Hit::Mouth { container }) => {
+            let into = &mut containers[container];
+            into.add_ml(into.mouth_region(), 1.0 / physics.particles_per_ml);
+            flight.capture(i, container as u32);
+            return Fate::Gone;
+        }
+        Some(Hit::Wall(hit)) => {
+            let container = &containers[hit.container];
+            deflect(container, flight, physics, i, &hit, (from_time, end));
+            report.deflections += 1;
+            b = flight.particles.p0[i];
+        }
+        None => {}
+    }
+    if b.y < physics.ground_y {
+        flight.land(i);
+        return Fate::Landed;
+    }
+    Fate::Flying { near_moving }
 }
 
 /// A particle that strikes an outer wall stops there and slides off: it restarts at the point
