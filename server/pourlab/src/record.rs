@@ -50,7 +50,9 @@ pub const MODEL_CHANGES: &[(u32, &str)] = &[
     (
         3,
         "a container let go of tilted (a release, or a grab that lapsed) settles upright at \
-         180°/s along a path, where it was let go of and keeping its heading (issue 15)",
+         180°/s along a path, where it was let go of and keeping its heading (issue 15); the \
+         exact level kernel for any face count (levels move in their last bits) and particles \
+         tested only at their events, in falling index order (issue 13)",
     ),
 ];
 
