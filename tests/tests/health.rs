@@ -27,13 +27,14 @@ async fn a_paused_world_is_healthy_even_at_one_frame_a_second() {
     assert_eq!(code, Some(0), "{out}{err}");
 }
 
-/// A recording whose second scene is slow to build: a replay builds it on the sim thread at
-/// its step (so that the replay is exact), which stalls the loop for real.
+/// A recording whose second scene is slow to build (a curved lathe of 32,768 faces, over the
+/// exact kernel's face limit, so its level tables are swept finely): a replay builds it on the
+/// sim thread at its step (so that the replay is exact), which stalls the loop for real.
 fn recording_with_a_slow_scene(dir: &TempDir) -> std::path::PathBuf {
-    let profile: Vec<[f64; 2]> = (0..16)
+    let profile: Vec<[f64; 2]> = (0..64)
         .map(|k| {
-            let a = 0.1 + 1.4 * f64::from(k) / 16.0;
-            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 16.0]
+            let a = 0.1 + 1.4 * f64::from(k) / 64.0;
+            [0.01 + 0.05 * a.sin(), 0.1 * f64::from(k) / 64.0]
         })
         .collect();
     let slow = json!({"containers": [{"id": "vase", "shape": {"lathe": {"profile": profile,
