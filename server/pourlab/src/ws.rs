@@ -368,8 +368,9 @@ fn sim_error(e: SimError) -> Message {
     error_json(kind, &message)
 }
 
-/// Carries out one controller message; `Some` is the error to send back.
-async fn command(state: &AppState, slot: Option<u16>, text: &str) -> Option<Message> {
+/// Carries out one controller message; `Some` is the error to send back. Public for the
+/// fuzz target `server/pourlab/fuzz` (`ws_command`), which calls it as the reader does.
+pub async fn command(state: &AppState, slot: Option<u16>, text: &str) -> Option<Message> {
     let Some(slot) = slot else {
         return Some(error_json(
             "unauthorized",
