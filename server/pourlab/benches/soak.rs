@@ -18,7 +18,8 @@
 //!   than the message rate limit, one sends an oversized message, one sends malformed JSON and
 //!   binary: the server closes the first two kinds, and they reconnect.
 //!
-//! Each row: the server's RSS (/proc/PID/status), steps its loop dropped, frames it dropped
+//! Each row: the machine's load average and the server's CPU over the interval (in % of one
+//! core), the server's RSS (/proc/PID/status), steps its loop dropped, frames it dropped
 //! for clients that fell behind, clients connected and refused, and over the interval the
 //! probes' round trip p50/p99/max and the gap between frames at the reading viewers p50/p99.
 
@@ -120,6 +121,25 @@ fn rss_mib(pid: u32) -> f64 {
         .and_then(|v| v.parse().ok())
         .expect("VmRSS");
     kib / 1024.0
+}
+
+/// The server's CPU time so far (s): utime + stime of /proc/PID/stat, in clock ticks of 10 ms
+/// (USER_HZ is 100 on Linux whatever the kernel's tick).
+fn cpu_s(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("/proc/PID/stat");
+    // Fields after the command name (which may hold spaces) start at state (field 3).
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+    ticks as f64 / 100.0
+}
+
+/// The machine's one-minute load average: the soak shares its two cores with whatever else runs.
+fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|l| l.split_whitespace().next()?.parse().ok())
+        .unwrap_or(f64::NAN)
 }
 
 /// The movable containers' ids and positions, from `GET /api/scene`.
@@ -564,8 +584,10 @@ fn main() {
         args.seconds,
     );
     println!(
-        "{:>6} {:>8} {:>10} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "{:>6} {:>6} {:>8} {:>8} {:>10} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "t s",
+        "load",
+        "srv CPU%",
         "RSS MiB",
         "steps drop",
         "fr dropped",
@@ -583,19 +605,25 @@ fn main() {
     let steps_dropped0 = metric(&addr, "pourlab_steps_dropped_total");
     let frames_dropped0 = metric(&addr, "pourlab_frames_dropped_total");
     let mut last = Instant::now();
+    let mut cpu_before = cpu_s(pid);
     let mut rss = Vec::new();
     while Instant::now() < until {
         let next = (last + Duration::from_secs_f64(args.interval)).min(until);
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
         let wall = last.elapsed().as_secs_f64();
         last = Instant::now();
+        let cpu = cpu_s(pid);
+        let cpu_percent = (cpu - cpu_before) / wall * 100.0;
+        cpu_before = cpu;
         let mib = rss_mib(pid);
         rss.push(mib);
         let (_, rtt50, rtt99, rtt_max) = stats.round_trip.take();
         let (_, gap50, gap99, _) = stats.frame_gap.take();
         println!(
-            "{:>6.0} {:>8.1} {:>10} {:>10} {:>7} {:>8} {:>8.0} {:>8.2} {:>8} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
+            "{:>6.0} {:>6.1} {:>8.0} {:>8.1} {:>10} {:>10} {:>7} {:>8} {:>8.0} {:>8.2} {:>8} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
             start.elapsed().as_secs_f64(),
+            load_average(),
+            cpu_percent,
             mib,
             metric(&addr, "pourlab_steps_dropped_total") - steps_dropped0,
             metric(&addr, "pourlab_frames_dropped_total") - frames_dropped0,

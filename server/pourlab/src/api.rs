@@ -32,7 +32,8 @@ pub const SCENE_BODY_LIMIT: usize = 4 << 20;
 #[openapi(
     info(title = "Pourlab", description = "Drive the liquid world: scenes, poses, paths, taps and the clock. \
         Lengths in metres, volumes in mL, angles in degrees, quaternions [x, y, z, w]."),
-    components(schemas(ErrorBody)),
+    // TrackerDetail: what `GET /api/tracker` adds when a tracker is attached (TrackerJson).
+    components(schemas(ErrorBody, tracker::TrackerDetail)),
     modifiers(&BearerAuth)
 )]
 struct ApiDoc;
@@ -126,7 +127,8 @@ async fn get_built_in_scene(UrlPath(name): UrlPath<String>) -> Result<Json<Scene
 #[utoipa::path(put, path = "/api/scene", tag = "scene", request_body = SceneJson,
     security(("token" = [])),
     responses((status = 200, body = SceneJson), (status = 400, body = ErrorBody),
-        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody)))]
+        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn put_scene(
     State(state): State<AppState>,
     _: Controller,
@@ -156,7 +158,8 @@ async fn replace(state: &AppState, scene: Arc<SceneJson>) -> Result<SimStatus, A
 }
 
 /// Time, step, every container's pose, volume and level, particles in flight, the ledger.
-#[utoipa::path(get, path = "/api/state", tag = "state", responses((status = 200, body = StateJson)))]
+#[utoipa::path(get, path = "/api/state", tag = "state",
+    responses((status = 200, body = StateJson), (status = 503, body = ErrorBody)))]
 async fn get_state(State(state): State<AppState>) -> Result<Json<StateJson>, ApiError> {
     Ok(Json(
         state.sim.ask(|reply| SimInput::State { reply }).await?,
@@ -166,8 +169,9 @@ async fn get_state(State(state): State<AppState>) -> Result<Json<StateJson>, Api
 /// Moves a movable container (from the next step). Cancels its path.
 #[utoipa::path(put, path = "/api/containers/{id}/pose", tag = "containers", request_body = PoseJson,
     params(("id" = String, Path, description = "container id")), security(("token" = [])),
-    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 204), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn put_pose(
     State(state): State<AppState>,
     _: Controller,
@@ -193,6 +197,7 @@ async fn put_pose(
 #[serde(deny_unknown_fields)]
 pub struct PathBody {
     /// 1 to 1000 keyframes, `t` strictly increasing.
+    #[schema(min_items = 1, max_items = 1000)]
     pub keyframes: Vec<KeyframeJson>,
 }
 
@@ -200,9 +205,12 @@ pub struct PathBody {
 #[serde(deny_unknown_fields)]
 pub struct KeyframeJson {
     /// Seconds of simulated time from now (≥ 0).
+    #[schema(minimum = 0, maximum = 86400)]
     pub t: f64,
+    #[schema(min_items = 3, max_items = 3)]
     pub position: [f64; 3],
     #[serde(default)]
+    #[schema(min_items = 4, max_items = 4)]
     pub orientation: Option<[f64; 4]>,
     #[serde(default)]
     pub tilt_deg: Option<TiltJson>,
@@ -250,8 +258,9 @@ fn check_keyframes(body: &PathBody) -> Result<Vec<(f64, Pose)>, ApiError> {
 /// by the sim thread every step in simulated time.
 #[utoipa::path(post, path = "/api/containers/{id}/path", tag = "containers", request_body = PathBody,
     params(("id" = String, Path, description = "container id")), security(("token" = [])),
-    responses((status = 200, body = PathTimes), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 200, body = PathTimes), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn post_path(
     State(state): State<AppState>,
     _: Controller,
@@ -274,7 +283,8 @@ async fn post_path(
 /// Cancels a container's path; it stays where it is.
 #[utoipa::path(delete, path = "/api/containers/{id}/path", tag = "containers",
     params(("id" = String, Path, description = "container id")), security(("token" = [])),
-    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody)))]
+    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn delete_path(
     State(state): State<AppState>,
     _: Controller,
@@ -297,14 +307,16 @@ pub struct SourceBody {
     pub on: Option<bool>,
     /// mL/s, ≥ 0.
     #[serde(default)]
+    #[schema(minimum = 0)]
     pub rate_ml_per_s: Option<f64>,
 }
 
 /// Turns a tap on or off and/or sets its rate.
 #[utoipa::path(put, path = "/api/sources/{id}", tag = "sources", request_body = SourceBody,
     params(("id" = String, Path, description = "source id")), security(("token" = [])),
-    responses((status = 204), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 422, body = ErrorBody)))]
+    responses((status = 204), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn put_source(
     State(state): State<AppState>,
     _: Controller,
@@ -333,7 +345,7 @@ async fn put_source(
 }
 
 #[utoipa::path(post, path = "/api/sim/pause", tag = "sim", security(("token" = [])),
-    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn pause(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
     Ok(Json(
         state.sim.ask(|reply| SimInput::Pause { reply }).await?,
@@ -341,7 +353,7 @@ async fn pause(State(state): State<AppState>, _: Controller) -> Result<Json<SimS
 }
 
 #[utoipa::path(post, path = "/api/sim/resume", tag = "sim", security(("token" = [])),
-    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn resume(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
     Ok(Json(
         state.sim.ask(|reply| SimInput::Resume { reply }).await?,
@@ -350,7 +362,8 @@ async fn resume(State(state): State<AppState>, _: Controller) -> Result<Json<Sim
 
 /// Rebuilds the world from the current scene (time 0, initial volumes).
 #[utoipa::path(post, path = "/api/sim/reset", tag = "sim", security(("token" = [])),
-    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody)))]
+    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn reset(State(state): State<AppState>, _: Controller) -> Result<Json<SimStatus>, ApiError> {
     let scene = state.sim.scene.borrow().scene.clone();
     Ok(Json(replace(&state, scene).await?))
@@ -360,13 +373,15 @@ async fn reset(State(state): State<AppState>, _: Controller) -> Result<Json<SimS
 #[serde(deny_unknown_fields)]
 pub struct StepBody {
     /// 1 to 1,000,000.
+    #[schema(minimum = 1, maximum = 1_000_000)]
     pub steps: u64,
 }
 
 /// Runs `steps` steps as fast as it can, while paused; answers when they are done.
 #[utoipa::path(post, path = "/api/sim/step", tag = "sim", request_body = StepBody, security(("token" = [])),
-    responses((status = 200, body = SimStatus), (status = 401, body = ErrorBody),
-        (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 200, body = SimStatus), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
+        (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, body = ErrorBody)))]
 async fn step(
     State(state): State<AppState>,
     _: Controller,

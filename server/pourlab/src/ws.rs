@@ -37,6 +37,7 @@ pub struct WsQuery {
 #[utoipa::path(get, path = "/ws", tag = "ws",
     params(("token" = Option<String>, Query, description = "the control token: makes this client a controller")),
     responses((status = 101, description = "switching to the WebSocket protocol of docs/wire.md"),
+        (status = 400, description = "not a WebSocket upgrade request (plain text)"),
         (status = 401, body = crate::errors::ErrorBody)))]
 pub async fn ws_upgrade(
     State(state): State<AppState>,

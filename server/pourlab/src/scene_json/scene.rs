@@ -16,6 +16,7 @@ use super::shape::ShapeJson;
 #[serde(default, deny_unknown_fields)]
 pub struct SceneJson {
     /// m/s², default `[0, -9.81, 0]`.
+    #[schema(min_items = 3, max_items = 3)]
     pub gravity: [f64; 3],
     /// Particles per mL when liquid changes state (the thesis's N = 10).
     pub particles_per_ml: f64,
@@ -79,7 +80,9 @@ pub enum OutflowJson {
 #[serde(deny_unknown_fields)]
 pub struct SourceJson {
     pub id: String,
+    #[schema(min_items = 3, max_items = 3)]
     pub position: [f64; 3],
+    #[schema(min_items = 3, max_items = 3)]
     pub velocity: [f64; 3],
     pub rate_ml_per_s: f64,
     #[serde(default = "yes")]

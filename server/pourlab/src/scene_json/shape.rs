@@ -25,6 +25,7 @@ pub enum ShapeJson {
         segments: u32,
     },
     Box {
+        #[schema(min_items = 3, max_items = 3)]
         size: [f64; 3],
     },
     Bowl {
@@ -132,7 +133,9 @@ pub struct WholeJson {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxJson {
+    #[schema(min_items = 3, max_items = 3)]
     pub min: [f64; 3],
+    #[schema(min_items = 3, max_items = 3)]
     pub max: [f64; 3],
     #[serde(default)]
     pub parent: Option<u32>,

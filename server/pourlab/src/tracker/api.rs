@@ -24,11 +24,14 @@ use crate::json::{self, JsonBody};
 use crate::sim::SimInput;
 use crate::snapshot::PoseOut;
 
-/// `{"enabled": false}` without `--tracker`; otherwise every field.
+/// `{"enabled": false}` without `--tracker`; otherwise `enabled` and every field of
+/// `TrackerDetail`.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct TrackerJson {
     pub enabled: bool,
+    // A flattened `Option` documents as "null or TrackerDetail", which no object is.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
     pub tracker: Option<TrackerDetail>,
 }
 
@@ -223,6 +226,7 @@ pub struct CaptureBody {
     /// Which receiver is upright now (default 1).
     pub station: Option<u8>,
     /// Where it is in the world (m); default: where its container is now.
+    #[schema(min_items = 3, max_items = 3)]
     pub position: Option<[f64; 3]>,
 }
 

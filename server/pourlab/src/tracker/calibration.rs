@@ -49,8 +49,10 @@ impl Axis {
 #[serde(deny_unknown_fields)]
 pub struct CalibrationJson {
     /// Source frame → world, quaternion `[x, y, z, w]` (normalised on input).
+    #[schema(min_items = 4, max_items = 4)]
     pub rotation: [f64; 4],
     /// Where the source's origin is in the world (m); each component within ±1000.
+    #[schema(min_items = 3, max_items = 3)]
     pub offset: [f64; 3],
     /// World metres per source metre: > 0 and at most 1000.
     pub scale: f64,
