@@ -25,6 +25,8 @@ pub struct SceneJson {
     /// The fixed step Δt (s).
     pub dt: f64,
     /// Seed of the emission jitter: same seed and inputs, same world.
+    // Any u64: utoipa's default, int64, would refuse the upper half.
+    #[schema(format = "uint64")]
     pub seed: u64,
     pub outflow: OutflowJson,
     /// How far a container's look-up table may stray from the exact kernel (%): its level
