@@ -16,6 +16,7 @@ use super::shape::ShapeJson;
 #[serde(default, deny_unknown_fields)]
 pub struct SceneJson {
     /// m/s², default `[0, -9.81, 0]`.
+    #[schema(min_items = 3, max_items = 3)]
     pub gravity: [f64; 3],
     /// Particles per mL when liquid changes state (the thesis's N = 10).
     pub particles_per_ml: f64,
@@ -24,6 +25,8 @@ pub struct SceneJson {
     /// The fixed step Δt (s).
     pub dt: f64,
     /// Seed of the emission jitter: same seed and inputs, same world.
+    // Any u64: utoipa's default, int64, would refuse the upper half.
+    #[schema(format = "uint64")]
     pub seed: u64,
     pub outflow: OutflowJson,
     /// How far a container's look-up table may stray from the exact kernel (%): its level
@@ -79,7 +82,9 @@ pub enum OutflowJson {
 #[serde(deny_unknown_fields)]
 pub struct SourceJson {
     pub id: String,
+    #[schema(min_items = 3, max_items = 3)]
     pub position: [f64; 3],
+    #[schema(min_items = 3, max_items = 3)]
     pub velocity: [f64; 3],
     pub rate_ml_per_s: f64,
     #[serde(default = "yes")]
