@@ -127,7 +127,7 @@ async fn get_built_in_scene(UrlPath(name): UrlPath<String>) -> Result<Json<Scene
 #[utoipa::path(put, path = "/api/scene", tag = "scene", request_body = SceneJson,
     security(("token" = [])),
     responses((status = 200, body = SceneJson), (status = 400, body = ErrorBody),
-        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, body = ErrorBody)))]
 async fn put_scene(
     State(state): State<AppState>,
@@ -158,7 +158,7 @@ async fn get_state(State(state): State<AppState>) -> Result<Json<StateJson>, Api
 #[utoipa::path(put, path = "/api/containers/{id}/pose", tag = "containers", request_body = PoseJson,
     params(("id" = String, Path, description = "container id")), security(("token" = [])),
     responses((status = 204), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
-        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn put_pose(
     State(state): State<AppState>,
@@ -247,7 +247,7 @@ fn check_keyframes(body: &PathBody) -> Result<Vec<(f64, Pose)>, ApiError> {
 #[utoipa::path(post, path = "/api/containers/{id}/path", tag = "containers", request_body = PathBody,
     params(("id" = String, Path, description = "container id")), security(("token" = [])),
     responses((status = 200, body = PathTimes), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
-        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 async fn post_path(
     State(state): State<AppState>,
@@ -303,7 +303,7 @@ pub struct SourceBody {
 #[utoipa::path(put, path = "/api/sources/{id}", tag = "sources", request_body = SourceBody,
     params(("id" = String, Path, description = "source id")), security(("token" = [])),
     responses((status = 204), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
-        (status = 404, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, body = ErrorBody)))]
 async fn put_source(
     State(state): State<AppState>,
@@ -368,7 +368,7 @@ pub struct StepBody {
 /// Runs `steps` steps as fast as it can, while paused; answers when they are done.
 #[utoipa::path(post, path = "/api/sim/step", tag = "sim", request_body = StepBody, security(("token" = [])),
     responses((status = 200, body = SimStatus), (status = 400, body = ErrorBody), (status = 401, body = ErrorBody),
-        (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 409, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, body = ErrorBody)))]
 async fn step(
     State(state): State<AppState>,

@@ -39,8 +39,8 @@ impl std::error::Error for ParseError {}
 /// invalid data, never a syntax error.
 pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ParseError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    let value = serde_json::Value::deserialize(&mut *de)
-        .map_err(|e| ParseError::Syntax(e.to_string()))?;
+    let value =
+        serde_json::Value::deserialize(&mut *de).map_err(|e| ParseError::Syntax(e.to_string()))?;
     de.end()
         .map_err(|e| ParseError::Syntax(format!("after the JSON value: {e}")))?;
     if !value.is_object() {
@@ -116,7 +116,10 @@ mod tests {
             "{e:?}"
         );
         let e = from_json::<Pose>(br#"{"position": [0, 0.1, 0], "x": 1}"#).unwrap_err();
-        assert!(matches!(&e, ParseError::Invalid(m) if m.contains("x")), "{e:?}");
+        assert!(
+            matches!(&e, ParseError::Invalid(m) if m.contains("x")),
+            "{e:?}"
+        );
         assert!(matches!(
             from_json::<Pose>(br#"{"position": [0, 0.1"#),
             Err(ParseError::Syntax(_))

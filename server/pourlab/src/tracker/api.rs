@@ -208,8 +208,8 @@ async fn install(state: &AppState, calibration: Calibration) -> Result<(), ApiEr
 #[utoipa::path(put, path = "/api/tracker/calibration", tag = "tracker", request_body = CalibrationJson,
     security(("token" = [])),
     responses((status = 200, body = CalibrationJson), (status = 400, body = ErrorBody),
-        (status = 401, body = ErrorBody), (status = 422, body = ErrorBody),
-        (status = 500, body = ErrorBody)))]
+        (status = 401, body = ErrorBody), (status = 413, body = ErrorBody), (status = 415, body = ErrorBody),
+        (status = 422, body = ErrorBody), (status = 500, body = ErrorBody)))]
 pub async fn put_calibration(
     State(state): State<AppState>,
     _: Controller,
@@ -241,7 +241,7 @@ pub const CAPTURE_MAX_AGE: Duration = Duration::from_secs(1);
     request_body(content = Option<CaptureBody>, description = "optional; an empty body takes the defaults"),
     security(("token" = [])),
     responses((status = 200, body = CalibrationJson), (status = 400, body = ErrorBody),
-        (status = 401, body = ErrorBody), (status = 409, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 409, body = ErrorBody), (status = 415, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 500, body = ErrorBody)))]
 pub async fn capture(
     State(state): State<AppState>,
