@@ -24,11 +24,15 @@
 
 use futures_util::StreamExt;
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 use tokio_tungstenite::tungstenite::Message;
+
+#[path = "support/spawn.rs"]
+mod spawn;
+use spawn::spawn_pourlab;
 
 struct Args {
     clients: Vec<usize>,
@@ -66,39 +70,18 @@ fn args() -> Args {
 }
 
 fn start_server(scene: &str) -> (Child, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pourlab"))
-        .args([
-            "serve",
-            "--scene",
-            scene,
-            "--bind",
-            "127.0.0.1:0",
-            "--no-auth",
-            "--max-clients",
-            "2000",
-            // Every client of the bench comes from 127.0.0.1.
-            "--max-clients-per-address",
-            "2000",
-            "--web",
-            "/nonexistent",
-        ])
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("starting pourlab");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let addr = line
-        .split("http://")
-        .nth(1)
-        .expect("start-up line")
-        .split('/')
-        .next()
-        .unwrap()
-        .to_string();
-    (child, addr)
+    spawn_pourlab(&[
+        "--scene",
+        scene,
+        "--no-auth",
+        "--max-clients",
+        "2000",
+        // Every client of the bench comes from 127.0.0.1.
+        "--max-clients-per-address",
+        "2000",
+        "--web",
+        "/nonexistent",
+    ])
 }
 
 fn cpu_ticks(pid: u32) -> u64 {

@@ -26,6 +26,8 @@
 mod clients;
 mod histogram;
 mod server;
+#[path = "../support/spawn.rs"]
+mod spawn;
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering::Relaxed;

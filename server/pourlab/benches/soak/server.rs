@@ -1,34 +1,23 @@
 //! The server under soak: started from the release binary, and read from outside (its
 //! `/metrics`, `/api/scene`, and /proc).
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 
 use crate::clients::TOKEN;
+use crate::spawn::spawn_pourlab;
 
 pub fn start_server(max_clients: usize) -> (Child, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pourlab"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--token", TOKEN])
-        .args(["--max-clients", &max_clients.to_string()])
-        .args(["--web", "/nonexistent"])
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("starting pourlab");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let addr = line
-        .split("http://")
-        .nth(1)
-        .expect("start-up line")
-        .split('/')
-        .next()
-        .unwrap()
-        .to_string();
-    (child, addr)
+    let max_clients = max_clients.to_string();
+    spawn_pourlab(&[
+        "--token",
+        TOKEN,
+        "--max-clients",
+        &max_clients,
+        "--web",
+        "/nonexistent",
+    ])
 }
 
 pub fn http_get(addr: &str, path: &str) -> String {
