@@ -1,6 +1,7 @@
 //! SIGTERM ends the running server within 2 s whatever it is doing, here a million-step
 //! `/api/sim/step` on the simulation thread: viewers get close 1001 and the recording its
-//! `end` line. (A scene build in progress: `scene_builds`; a replay's build: `health`.)
+//! `end` line (a scene build in progress: `scene_builds`; a replay's build: `health`), and
+//! a SIGTERM the moment it has started.
 
 use std::time::Duration;
 
@@ -54,4 +55,17 @@ async fn sigterm_ends_a_long_step_request_within_two_seconds() {
     let last: Value = serde_json::from_str(recording.lines().last().unwrap()).unwrap();
     assert_eq!(last["input"], "end", "{recording}");
     let _ = stepping.await;
+}
+
+/// The signal handlers are in place before the start-up line is printed: a SIGTERM the moment
+/// the server says it runs is a clean stop (exit 0), not death by the signal's default action.
+#[test]
+fn sigterm_at_once_after_start_up_is_a_clean_exit() {
+    for _ in 0..5 {
+        let server = Pourlab::start(&[]);
+        let status = server
+            .terminate(Duration::from_secs(2))
+            .expect("exits within 2 s");
+        assert_eq!(status.code(), Some(0), "{status:?}");
+    }
 }

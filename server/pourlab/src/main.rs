@@ -33,7 +33,13 @@ fn serve(config: pourlab::Config) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    let served = runtime.block_on(pourlab::run(config, shutdown_signal()));
+    // Listened for before the server starts: a signal that comes as soon as it answers (the
+    // HTTP side runs on its own task) must stop it cleanly, not kill it.
+    let stop = {
+        let _context = runtime.enter();
+        stop_signals()?
+    };
+    let served = runtime.block_on(pourlab::run(config, stop));
     // Blocking tasks still running (a calibration write) get a moment, not a wait without end.
     runtime.shutdown_timeout(RUNTIME_SHUTDOWN);
     served
@@ -42,27 +48,15 @@ fn serve(config: pourlab::Config) -> anyhow::Result<()> {
 /// What the runtime's own shutdown may add to the 2 s a SIGTERM may take.
 const RUNTIME_SHUTDOWN: std::time::Duration = std::time::Duration::from_millis(200);
 
-/// Ctrl-C or SIGTERM, whichever comes first.
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        if let Err(e) = tokio::signal::ctrl_c().await {
-            tracing::error!("cannot listen for Ctrl-C: {e}");
-            std::future::pending::<()>().await;
+/// Ctrl-C (SIGINT) or SIGTERM, whichever comes first; both are caught from this call on.
+fn stop_signals() -> std::io::Result<impl std::future::Future<Output = ()>> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut interrupt = signal(SignalKind::interrupt())?;
+    let mut terminate = signal(SignalKind::terminate())?;
+    Ok(async move {
+        tokio::select! {
+            _ = interrupt.recv() => {}
+            _ = terminate.recv() => {}
         }
-    };
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(e) => {
-                tracing::error!("cannot listen for SIGTERM: {e}");
-                std::future::pending::<()>().await;
-            }
-        }
-    };
-    tokio::select! {
-        _ = ctrl_c => {}
-        _ = term => {}
-    }
+    })
 }
