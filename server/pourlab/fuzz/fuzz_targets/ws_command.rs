@@ -47,6 +47,7 @@ static HARNESS: LazyLock<Harness> = LazyLock::new(|| {
         smoothing_s: 0.04,
         record: None,
         replay: None,
+        max_scene_faces: pourlab::scene_json::DEFAULT_MAX_SCENE_FACES,
     };
     Harness {
         runtime: tokio::runtime::Builder::new_current_thread()
