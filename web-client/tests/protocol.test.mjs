@@ -21,8 +21,11 @@ test('a viewer that meets another protocol reloads once', async () => {
   const page = await browser.newPage({ viewport: { width: 800, height: 600 } });
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
+  // Navigations, not load events: the reload may come before the first load event fires.
   let loads = 0;
-  page.on('load', () => loads++);
+  page.on('framenavigated', (frame) => {
+    if (frame === page.mainFrame()) loads++;
+  });
   let sockets = 0;
   await page.routeWebSocket(/\/ws/, (ws) => {
     sockets++;
