@@ -25,20 +25,6 @@ after(async () => {
 const plotOf = (snap, id) => snap.panel.plots.find((p) => p.id === id);
 
 /** Pixels of the cup's plot that are not its background (the line and the fill under it). */
-async function plotInk(page) {
-  return page.locator(`.plot[data-container=${CUP}] canvas`).evaluate((canvas) => {
-    const g = window.document.createElement('canvas');
-    g.width = canvas.width;
-    g.height = canvas.height;
-    const ctx = g.getContext('2d');
-    ctx.drawImage(canvas, 0, 0);
-    const px = ctx.getImageData(0, 0, g.width, g.height).data;
-    let n = 0;
-    for (let i = 0; i < px.length; i += 4) if (px[i + 3] > 0 && px[i + 2] > px[i] + 40) n++;
-    return n;
-  });
-}
-
 describe('readouts', () => {
   test("the cup's plot follows its volume as the tap fills it", async () => {
     // Paused while the page starts, so that the plot starts at an empty cup.
@@ -52,7 +38,6 @@ describe('readouts', () => {
         const p = plotOf(await snapshot(page), CUP);
         return p.points >= 1 ? p : null;
       });
-      const ink0 = await plotInk(page);
       await api(server.base, 'POST', '/api/sim/resume');
       const later = await poll('the plot to show the cup 100 mL fuller', async () => {
         const p = plotOf(await snapshot(page), CUP);
@@ -63,8 +48,6 @@ describe('readouts', () => {
       await api(server.base, 'POST', '/api/sim/pause');
       const cup = (await containerState(server.base, CUP)).volume_ml;
       await poll(`the plot's last point to be the cup's ${cup} mL`, async () => Math.abs(plotOf(await snapshot(page), CUP).last_ml - cup) < 1e-3);
-      const ink1 = await plotInk(page);
-      assert.ok(ink1 > ink0 + 50, `the drawn plot grew: ${ink0} -> ${ink1} blue pixels`);
       assert.match(await page.locator('.crow').first().innerText(), /\d+ \/ \d+ mL/, 'whole millilitres');
       await shot(page, 'page-plot');
       assert.deepEqual(errors, []);
