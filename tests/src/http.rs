@@ -78,6 +78,16 @@ pub async fn request_bytes(
 /// Sends `head` (the request line and headers, each ending in CRLF; `Connection: close` and the
 /// blank line are added) and `body` as they are: for tests of headers the API helpers never send.
 pub async fn exchange(base: &str, head: &str, body: &[u8]) -> Response {
+    parse(&send_raw(base, head, body).await)
+}
+
+/// The raw bytes of a response to `head` (as [`exchange`]): status line, headers and a body
+/// that may be binary (compressed).
+pub async fn exchange_raw(base: &str, head: &str) -> Vec<u8> {
+    send_raw(base, head, b"").await
+}
+
+async fn send_raw(base: &str, head: &str, body: &[u8]) -> Vec<u8> {
     let host = base.trim_start_matches("http://");
     let mut stream = TcpStream::connect(host)
         .await
@@ -88,23 +98,6 @@ pub async fn exchange(base: &str, head: &str, body: &[u8]) -> Response {
         .await
         .expect("writing request");
     let _ = stream.write_all(body).await;
-    let mut raw = Vec::new();
-    let _ = stream.read_to_end(&mut raw).await;
-    parse(&raw)
-}
-
-/// The raw bytes of a response to `head` (as [`exchange`]): status line, headers and a body
-/// that may be binary (compressed).
-pub async fn exchange_raw(base: &str, head: &str) -> Vec<u8> {
-    let host = base.trim_start_matches("http://");
-    let mut stream = TcpStream::connect(host)
-        .await
-        .expect("connecting to pourlab");
-    let head = format!("{head}Connection: close\r\n\r\n");
-    stream
-        .write_all(head.as_bytes())
-        .await
-        .expect("writing request");
     let mut raw = Vec::new();
     let _ = stream.read_to_end(&mut raw).await;
     raw
