@@ -9,7 +9,8 @@
 //! First the wire's cost (protocol 3, docs/wire.md): bytes per viewer (WebSocket payloads,
 //! everything after the hello) for the built-in `thesis` scene from its start over
 //! `--wire-seconds` (the cup under the tap fills and overflows, so its overflow is included),
-//! and for one still 256-segment cup holding liquid (the heartbeat alone), each on a fresh
+//! for the built-in `mixing` scene (two taps of two species, so the contents fields are
+//! included), and for one still 256-segment cup holding liquid (the heartbeat alone), each on a fresh
 //! server with 10 viewers.
 //!
 //! Then the fan-out, reported per N, over the fast clients:
@@ -178,6 +179,7 @@ fn main() {
         "wire (10 viewers)", "seconds", "KiB/s/viewer", "frames/s"
     );
     wire_row("thesis, from its start", "thesis", args.wire_seconds);
+    wire_row("mixing, from its start", "mixing", args.wire_seconds);
     let still = still_cup_scene();
     wire_row(
         "still 256-segment cup with liquid",
