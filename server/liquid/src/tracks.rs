@@ -1,57 +1,66 @@
 //! Where particles will be: each particle's coming path, as the box it stays in until its
-//! filing ends (its next event comes no later), filed under the square columns of space the
-//! box's ground-plane (x, z) extent touches,
-//! so that a container that moves finds the particles whose paths cross its column without
-//! looking at the others. Columns are hashed into a fixed table of buckets (a collision only
-//! adds candidates). A particle is filed under at most 2 × 2 columns; one whose box is wider
-//! (too fast, or bent sideways by a tilted gravity) is "wide", a candidate for every query.
-//! A filed box may be narrowed to what is left of the path (`narrow`), so that a particle that
-//! has passed a container stops being its candidate. Indices follow the particle store, as in
-//! `due_queue`. Owns the filing only; how long a box holds is `scheduling`'s business. Grows to
-//! the particle count and is reused.
+//! filing ends (its next event comes no later), filed once: under the square column of space
+//! that holds the low corner of the box's ground-plane (x, z) extent, in the list of boxes
+//! that span as many columns each way as it does (one or two), so that a container that moves
+//! finds the particles whose paths cross its columns without looking at the others. A query
+//! reads its columns' lists and, one column lower each way, the lists of boxes that reach over
+//! into them. One whose box is wider (too fast, or bent sideways by a tilted gravity) is
+//! "wide", a candidate for every query. Columns wrap into a fixed table of buckets (two columns
+//! that share one only add candidates); each list is doubly linked through one record per
+//! particle that also holds its box, so that filing or unfiling a particle touches its record
+//! and its neighbours' (filed about when it was, so mostly in cache), and the structure grows
+//! with the particles only (no allocation per step). A filed box may be narrowed to what is left of the path
+//! (`narrow`), so that a particle that has passed a container stops being its candidate.
+//! Indices follow the particle store, as in `due_queue`. Owns the filing only; how long a box
+//! holds is `scheduling`'s business. Grows to the particle count and is reused.
 
 use glam::DVec3;
 
-/// Columns a particle may be filed under: a box at most one column wide each way.
-const PER_PARTICLE: usize = 4;
-/// Buckets of the column table (a power of two).
-const BUCKETS: usize = 4096;
+/// Columns per side of the square the column table wraps around (a power of two).
+const SIDE: usize = 64;
+const BUCKETS: usize = SIDE * SIDE;
+/// Lists per bucket, by the box's span: bit 0 set when it spans two columns along x, bit 1
+/// along z.
+const SPANS: usize = 4;
+const SPANS_X: usize = 1;
+const SPANS_Z: usize = 2;
+/// The list of the wide, after the buckets' lists.
+const WIDE: usize = BUCKETS * SPANS;
 const NONE: u32 = u32::MAX;
 
-/// One filing of a particle under a bucket, in the bucket's doubly linked list.
+/// A particle's filing: its list (`NONE` for nowhere), its neighbours there, until when its
+/// box holds and the box (min, max), together so that filing one touches one record.
 #[derive(Clone, Copy, Debug)]
-struct Entry {
-    bucket: u32,
+struct Filed {
+    list: u32,
     prev: u32,
     next: u32,
+    until: f64,
+    lo: DVec3,
+    hi: DVec3,
 }
 
-const UNUSED: Entry = Entry {
-    bucket: NONE,
+const NOWHERE: Filed = Filed {
+    list: NONE,
     prev: NONE,
     next: NONE,
+    until: f64::INFINITY,
+    lo: DVec3::ZERO,
+    hi: DVec3::ZERO,
 };
 
 #[derive(Clone, Debug)]
 pub(crate) struct Tracks {
     /// Column side (m).
     column: f64,
-    /// First entry of each bucket.
+    /// The first particle of each list: `SPANS` lists for each of the `BUCKETS` buckets of
+    /// columns, then the wide.
     heads: Vec<u32>,
-    /// `PER_PARTICLE` entries per particle: particle i's are `4i .. 4i + 4`.
-    entries: Vec<Entry>,
-    /// Each particle's filed box (min, max), so that a query passes over those in its
-    /// columns whose box it misses.
-    boxes: Vec<(DVec3, DVec3)>,
-    /// The world time each particle's filing holds until (infinite for none known).
-    until: Vec<f64>,
-    /// Particles filed under no column: candidates for every query.
-    wide: Vec<u32>,
-    /// Each particle's place in `wide`, or `NONE`.
-    wide_place: Vec<u32>,
-    /// The last query that visited each particle, so that one filed under two columns of a
-    /// query is visited once.
-    seen: Vec<u64>,
+    /// Each particle's filing.
+    filed: Vec<Filed>,
+    /// The last query that read each list, so that a list two columns of a query share is
+    /// read once (a particle is filed in one list, so it is then visited once).
+    list_seen: Vec<u64>,
     query: u64,
 }
 
@@ -59,24 +68,16 @@ impl Tracks {
     pub(crate) fn new(column: f64) -> Tracks {
         Tracks {
             column,
-            heads: vec![NONE; BUCKETS],
-            entries: Vec::new(),
-            boxes: Vec::new(),
-            until: Vec::new(),
-            wide: Vec::new(),
-            wide_place: Vec::new(),
-            seen: Vec::new(),
+            heads: vec![NONE; WIDE + 1],
+            filed: Vec::new(),
+            list_seen: vec![0; WIDE],
             query: 0,
         }
     }
 
     /// Makes room for the particle appended to the store, filed nowhere yet.
     pub(crate) fn push_particle(&mut self) {
-        self.entries.extend([UNUSED; PER_PARTICLE]);
-        self.boxes.push((DVec3::ZERO, DVec3::ZERO));
-        self.until.push(f64::INFINITY);
-        self.wide_place.push(NONE);
-        self.seen.push(0);
+        self.filed.push(NOWHERE);
     }
 
     fn columns(&self, lo: DVec3, hi: DVec3) -> (i64, i64, i64, i64) {
@@ -84,136 +85,96 @@ impl Tracks {
         (at(lo.x), at(lo.z), at(hi.x), at(hi.z))
     }
 
+    /// Columns wrap around a square of `SIDE` × `SIDE`: near columns never share a bucket.
     fn bucket(x: i64, z: i64) -> usize {
-        let h = (x as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            ^ (z as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
-        (h >> 40) as usize & (BUCKETS - 1)
+        (x as usize & (SIDE - 1)) | (z as usize & (SIDE - 1)) * SIDE
     }
 
     /// Files particle `i` with the box `lo..hi`, which its path keeps to until world time
-    /// `until`, under the columns it touches, in place of where it was filed; a box over more
-    /// than 2 × 2 columns makes it wide.
+    /// `until`, in place of where it was filed; a box over more than 2 × 2 columns makes it
+    /// wide.
     pub(crate) fn file(&mut self, i: usize, (lo, hi): (DVec3, DVec3), until: f64) {
-        self.unfile(i);
-        self.boxes[i] = (lo, hi);
-        self.until[i] = until;
         let (x0, z0, x1, z1) = self.columns(lo, hi);
-        if x1 - x0 > 1 || z1 - z0 > 1 {
-            self.wide_place[i] = self.wide.len() as u32;
-            self.wide.push(i as u32);
-            return;
-        }
-        let mut k = 0;
-        for z in z0..=z1 {
-            for x in x0..=x1 {
-                let bucket = Self::bucket(x, z);
-                let taken =
-                    (0..k).any(|j| self.entries[PER_PARTICLE * i + j].bucket as usize == bucket);
-                if !taken {
-                    self.link(PER_PARTICLE * i + k, bucket);
-                    k += 1;
-                }
-            }
-        }
+        let list = if x1 - x0 > 1 || z1 - z0 > 1 {
+            WIDE
+        } else {
+            let spans = if x1 > x0 { SPANS_X } else { 0 } | if z1 > z0 { SPANS_Z } else { 0 };
+            Self::bucket(x0, z0) * SPANS + spans
+        };
+        self.put(i, list, lo, hi, until);
     }
 
     /// Files particle `i` as wide: a candidate for every query.
     pub(crate) fn file_wide(&mut self, i: usize) {
-        self.unfile(i);
-        self.until[i] = f64::INFINITY;
-        self.wide_place[i] = self.wide.len() as u32;
-        self.wide.push(i as u32);
+        self.put(i, WIDE, DVec3::ZERO, DVec3::ZERO, f64::INFINITY);
     }
 
-    fn link(&mut self, e: usize, bucket: usize) {
-        let head = self.heads[bucket];
-        self.entries[e] = Entry {
-            bucket: bucket as u32,
-            prev: NONE,
-            next: head,
-        };
-        if head != NONE {
-            self.entries[head as usize].prev = e as u32;
+    fn put(&mut self, i: usize, list: usize, lo: DVec3, hi: DVec3, until: f64) {
+        if self.filed[i].list as usize != list {
+            self.unfile(i);
+            let head = self.heads[list];
+            if head != NONE {
+                self.filed[head as usize].prev = i as u32;
+            }
+            self.heads[list] = i as u32;
+            self.filed[i].list = list as u32;
+            self.filed[i].next = head;
         }
-        self.heads[bucket] = e as u32;
-    }
-
-    fn unlink(&mut self, e: usize) {
-        let Entry { bucket, prev, next } = self.entries[e];
-        if bucket == NONE {
-            return;
-        }
-        if prev == NONE {
-            self.heads[bucket as usize] = next;
-        } else {
-            self.entries[prev as usize].next = next;
-        }
-        if next != NONE {
-            self.entries[next as usize].prev = prev;
-        }
-        self.entries[e] = UNUSED;
+        let filed = &mut self.filed[i];
+        (filed.until, filed.lo, filed.hi) = (until, lo, hi);
     }
 
     /// Until when particle `i`'s filed box holds (infinite when filed wide or for ever).
     pub(crate) fn filed_until(&self, i: usize) -> f64 {
-        self.until[i]
+        self.filed[i].until
     }
 
     /// Particle `i`'s path keeps to `lo..hi` for the rest of its filing too: its box becomes
-    /// the part of it within that (its columns stay).
+    /// the part of it within that (its column stays).
     pub(crate) fn narrow(&mut self, i: usize, lo: DVec3, hi: DVec3) {
-        let (old_lo, old_hi) = self.boxes[i];
-        self.boxes[i] = (old_lo.max(lo), old_hi.min(hi));
+        let filed = &mut self.filed[i];
+        filed.lo = filed.lo.max(lo);
+        filed.hi = filed.hi.min(hi);
     }
 
     /// Particle `i` is filed nowhere.
     pub(crate) fn unfile(&mut self, i: usize) {
-        for k in 0..PER_PARTICLE {
-            self.unlink(PER_PARTICLE * i + k);
+        let Filed {
+            list, prev, next, ..
+        } = self.filed[i];
+        if list == NONE {
+            return;
         }
-        let place = self.wide_place[i];
-        if place != NONE {
-            self.wide.swap_remove(place as usize);
-            if let Some(&moved) = self.wide.get(place as usize) {
-                self.wide_place[moved as usize] = place;
-            }
-            self.wide_place[i] = NONE;
+        self.point(list, prev, next, next, prev);
+        self.filed[i] = NOWHERE;
+    }
+
+    /// Around a particle of `list` between `prev` and `next`: `prev`'s next (or the list's
+    /// head) becomes `after`, and `next`'s prev becomes `before`.
+    fn point(&mut self, list: u32, prev: u32, next: u32, after: u32, before: u32) {
+        if prev == NONE {
+            self.heads[list as usize] = after;
+        } else {
+            self.filed[prev as usize].next = after;
+        }
+        if next != NONE {
+            self.filed[next as usize].prev = before;
         }
     }
 
     /// The store moved its last particle into `i`.
     pub(crate) fn swap_remove(&mut self, i: usize) {
         self.unfile(i);
-        let last = self.seen.len() - 1;
+        let last = self.filed.len() - 1;
         if i != last {
-            for k in 0..PER_PARTICLE {
-                let (from, to) = (PER_PARTICLE * last + k, PER_PARTICLE * i + k);
-                let entry = self.entries[from];
-                self.entries[to] = entry;
-                if entry.bucket != NONE {
-                    if entry.prev == NONE {
-                        self.heads[entry.bucket as usize] = to as u32;
-                    } else {
-                        self.entries[entry.prev as usize].next = to as u32;
-                    }
-                    if entry.next != NONE {
-                        self.entries[entry.next as usize].prev = to as u32;
-                    }
-                }
+            let moved = self.filed[last];
+            if moved.list != NONE {
+                let to = i as u32;
+                self.point(moved.list, moved.prev, moved.next, to, to);
             }
-            self.boxes[i] = self.boxes[last];
-            self.until[i] = self.until[last];
-            self.wide_place[i] = self.wide_place[last];
-            if self.wide_place[i] != NONE {
-                self.wide[self.wide_place[i] as usize] = i as u32;
-            }
-            self.seen[i] = self.seen[last];
+            self.filed[i] = moved;
         }
-        self.entries.truncate(PER_PARTICLE * last);
-        self.boxes.pop();
-        self.until.pop();
-        self.wide_place.pop();
-        self.seen.pop();
+        self.filed.pop();
     }
 
     /// Calls `visit` once for each particle whose filed box meets the box `lo..hi`, and for
@@ -221,39 +182,43 @@ impl Tracks {
     pub(crate) fn for_each_near(&mut self, lo: DVec3, hi: DVec3, mut visit: impl FnMut(usize)) {
         self.query += 1;
         let (x0, z0, x1, z1) = self.columns(lo, hi);
-        // A box over more columns than there are buckets visits every bucket once.
-        let every_bucket = (x1 - x0 + 1).saturating_mul(z1 - z0 + 1) >= BUCKETS as i64;
-        let mut visit_bucket = |tracks: &mut Tracks, bucket: usize| {
-            let mut e = tracks.heads[bucket];
-            while e != NONE {
-                let i = e as usize / PER_PARTICLE;
-                let (box_lo, box_hi) = tracks.boxes[i];
-                if tracks.seen[i] != tracks.query
-                    && !(hi.cmplt(box_lo).any() || lo.cmpgt(box_hi).any())
-                {
-                    tracks.seen[i] = tracks.query;
-                    visit(i);
+        let filed = &self.filed;
+        let mut visit_list = |head: u32| {
+            let mut i = head;
+            while i != NONE {
+                let f = &filed[i as usize];
+                if !(hi.cmplt(f.lo).any() || lo.cmpgt(f.hi).any()) {
+                    visit(i as usize);
                 }
-                e = tracks.entries[e as usize].next;
+                i = f.next;
             }
         };
-        if every_bucket {
-            for bucket in 0..BUCKETS {
-                visit_bucket(self, bucket);
+        // A box over more columns than there are buckets reads every list once.
+        if (x1 - x0 + 2).saturating_mul(z1 - z0 + 2) >= BUCKETS as i64 {
+            for &head in &self.heads[..WIDE] {
+                visit_list(head);
             }
         } else {
-            for z in z0..=z1 {
-                for x in x0..=x1 {
-                    visit_bucket(self, Self::bucket(x, z));
+            // From the column left of and below the query's on, whose boxes may reach over.
+            for z in z0 - 1..=z1 {
+                for x in x0 - 1..=x1 {
+                    let bucket = Self::bucket(x, z);
+                    for spans in 0..SPANS {
+                        let list = bucket * SPANS + spans;
+                        let reaches =
+                            (x >= x0 || spans & SPANS_X != 0) && (z >= z0 || spans & SPANS_Z != 0);
+                        if reaches && self.list_seen[list] != self.query {
+                            self.list_seen[list] = self.query;
+                            visit_list(self.heads[list]);
+                        }
+                    }
                 }
             }
         }
-        for w in 0..self.wide.len() {
-            let i = self.wide[w] as usize;
-            if self.seen[i] != self.query {
-                self.seen[i] = self.query;
-                visit(i);
-            }
+        let mut i = self.heads[WIDE];
+        while i != NONE {
+            visit(i as usize);
+            i = self.filed[i as usize].next;
         }
     }
 }
@@ -298,8 +263,16 @@ mod tests {
                 boxes.swap_remove(i);
             }
             let q_lo = DVec3::new(next() * 4.0 - 2.0, 0.0, next() * 4.0 - 2.0);
-            let q_hi = q_lo + DVec3::splat(next() * 0.3);
+            let mut q_hi = q_lo + DVec3::splat(next() * 0.3);
+            if round % 10 == 0 {
+                // Longer than the column table wraps: its columns share buckets.
+                q_hi.x += 8.0;
+            }
             let found = near(&mut tracks, q_lo, q_hi);
+            assert!(
+                found.windows(2).all(|w| w[0] != w[1]),
+                "round {round}: a particle visited twice"
+            );
             for (i, (lo, hi)) in boxes.iter().enumerate() {
                 let meets = !(q_hi.cmplt(*lo).any() || q_lo.cmpgt(*hi).any());
                 let wide = (hi.x - lo.x).max(hi.z - lo.z) > 0.2;
