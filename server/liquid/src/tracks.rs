@@ -87,7 +87,7 @@ impl Tracks {
 
     /// Columns wrap around a square of `SIDE` × `SIDE`: near columns never share a bucket.
     fn bucket(x: i64, z: i64) -> usize {
-        (x as usize & (SIDE - 1)) | (z as usize & (SIDE - 1)) * SIDE
+        (x as usize & (SIDE - 1)) | ((z as usize & (SIDE - 1)) * SIDE)
     }
 
     /// Files particle `i` with the box `lo..hi`, which its path keeps to until world time
