@@ -1,10 +1,11 @@
 //! The particles' next events in order of step: a wheel of buckets, one per coming step for the
 //! next `WHEEL` steps, and a list of those due later, sorted into the wheel a half turn at a
 //! time. A step takes its bucket without looking at any other particle; a particle's event
-//! moves in O(1). Buckets are doubly linked lists through arrays beside the particle store, so
-//! nothing grows but with the particles. Indices follow the store: when it moves its last
-//! particle into a freed slot, the queue does too. Owns the order only; what is due when is
-//! `scheduling`'s business.
+//! moves in O(1). Buckets are doubly linked lists through one record per particle beside the
+//! particle store (its step, list and neighbours together, so that queueing a particle touches
+//! one record and its neighbours'), so nothing grows but with the particles. Indices follow the
+//! store: when it moves its last particle into a freed slot, the queue does too. Owns the order
+//! only; what is due when is `scheduling`'s business.
 
 /// Steps the wheel holds ahead (a power of two); a particle due later waits in the far list.
 const WHEEL: u64 = 4096;
@@ -14,6 +15,25 @@ const NONE: u32 = u32::MAX;
 /// The list of particles due beyond the wheel, after the wheel's buckets.
 const FAR: usize = WHEEL as usize;
 
+/// A particle's place in the queue.
+#[derive(Clone, Copy, Debug)]
+struct Queued {
+    /// Its due step (meaningful while it is queued).
+    step: u64,
+    /// Its list, or `NONE` when it is not queued.
+    list: u32,
+    /// Its neighbours in its list.
+    prev: u32,
+    next: u32,
+}
+
+const UNQUEUED: Queued = Queued {
+    step: 0,
+    list: NONE,
+    prev: NONE,
+    next: NONE,
+};
+
 #[derive(Clone, Debug)]
 pub(crate) struct DueQueue {
     /// `heads[s % WHEEL]`: the first particle due in step s, for s in `turn .. turn + WHEEL`;
@@ -21,13 +41,8 @@ pub(crate) struct DueQueue {
     heads: Vec<u32>,
     /// The first step of the wheel's current half turn (a multiple of `HALF`).
     turn: u64,
-    /// Each particle's due step (meaningful while it is queued).
-    step: Vec<u64>,
-    /// Each particle's neighbours in its list.
-    prev: Vec<u32>,
-    next: Vec<u32>,
-    /// Each particle's list, or `NONE` when it is not queued.
-    list: Vec<u32>,
+    /// Each particle's place.
+    queued: Vec<Queued>,
 }
 
 impl Default for DueQueue {
@@ -35,10 +50,7 @@ impl Default for DueQueue {
         DueQueue {
             heads: vec![NONE; FAR + 1],
             turn: 0,
-            step: Vec::new(),
-            prev: Vec::new(),
-            next: Vec::new(),
-            list: Vec::new(),
+            queued: Vec::new(),
         }
     }
 }
@@ -46,10 +58,7 @@ impl Default for DueQueue {
 impl DueQueue {
     /// Makes room for the particle appended to the store, not yet due.
     pub(crate) fn push_particle(&mut self) {
-        self.step.push(0);
-        self.prev.push(NONE);
-        self.next.push(NONE);
-        self.list.push(NONE);
+        self.queued.push(UNQUEUED);
     }
 
     /// The list a particle due in `step` belongs in.
@@ -63,44 +72,54 @@ impl DueQueue {
 
     fn link(&mut self, i: usize, list: usize) {
         let head = self.heads[list];
-        self.prev[i] = NONE;
-        self.next[i] = head;
         if head != NONE {
-            self.prev[head as usize] = i as u32;
+            self.queued[head as usize].prev = i as u32;
         }
         self.heads[list] = i as u32;
-        self.list[i] = list as u32;
+        let queued = &mut self.queued[i];
+        (queued.list, queued.prev, queued.next) = (list as u32, NONE, head);
+    }
+
+    /// Around a particle of `list` between `prev` and `next`: `prev`'s next (or the list's
+    /// head) becomes `after`, and `next`'s prev becomes `before`.
+    fn point(&mut self, list: u32, prev: u32, next: u32, after: u32, before: u32) {
+        if prev == NONE {
+            self.heads[list as usize] = after;
+        } else {
+            self.queued[prev as usize].next = after;
+        }
+        if next != NONE {
+            self.queued[next as usize].prev = before;
+        }
     }
 
     /// Takes particle `i` out of the queue (it stays in the store).
     pub(crate) fn take(&mut self, i: usize) {
-        let list = self.list[i];
+        let Queued {
+            list, prev, next, ..
+        } = self.queued[i];
         if list == NONE {
             return;
         }
-        let (prev, next) = (self.prev[i], self.next[i]);
-        if prev == NONE {
-            self.heads[list as usize] = next;
-        } else {
-            self.next[prev as usize] = next;
-        }
-        if next != NONE {
-            self.prev[next as usize] = prev;
-        }
-        self.list[i] = NONE;
+        self.point(list, prev, next, next, prev);
+        self.queued[i].list = NONE;
     }
 
     /// Particle `i` is next due in `step` (not before the wheel's current half turn).
     pub(crate) fn set(&mut self, i: usize, step: u64) {
-        self.take(i);
         let step = step.max(self.turn);
-        self.step[i] = step;
-        self.link(i, self.list_of(step));
+        let list = self.list_of(step);
+        if self.queued[i].list as usize != list {
+            self.take(i);
+            self.link(i, list);
+        }
+        self.queued[i].step = step;
     }
 
     /// Particle `i`'s due step, if it is queued.
     pub(crate) fn due(&self, i: usize) -> Option<u64> {
-        (self.list[i] != NONE).then(|| self.step[i])
+        let queued = &self.queued[i];
+        (queued.list != NONE).then_some(queued.step)
     }
 
     /// Takes out every particle due in `step` and hands each to `visit`. Steps come one after
@@ -111,8 +130,9 @@ impl DueQueue {
         let mut i = self.heads[bucket];
         self.heads[bucket] = NONE;
         while i != NONE {
-            let next = self.next[i as usize];
-            self.list[i as usize] = NONE;
+            let queued = &mut self.queued[i as usize];
+            let next = queued.next;
+            queued.list = NONE;
             visit(i as usize);
             i = next;
         }
@@ -127,8 +147,8 @@ impl DueQueue {
         self.turn = turn;
         let mut i = self.heads[FAR];
         while i != NONE {
-            let next = self.next[i as usize];
-            let list = self.list_of(self.step[i as usize]);
+            let Queued { step, next, .. } = self.queued[i as usize];
+            let list = self.list_of(step);
             if list != FAR {
                 self.take(i as usize);
                 self.link(i as usize, list);
@@ -140,29 +160,16 @@ impl DueQueue {
     /// The store moved its last particle into `i` (which leaves the queue).
     pub(crate) fn swap_remove(&mut self, i: usize) {
         self.take(i);
-        let last = self.step.len() - 1;
+        let last = self.queued.len() - 1;
         if i != last {
-            let list = self.list[last];
-            let (prev, next) = (self.prev[last], self.next[last]);
-            self.step[i] = self.step[last];
-            self.prev[i] = prev;
-            self.next[i] = next;
-            self.list[i] = list;
-            if list != NONE {
-                if prev == NONE {
-                    self.heads[list as usize] = i as u32;
-                } else {
-                    self.next[prev as usize] = i as u32;
-                }
-                if next != NONE {
-                    self.prev[next as usize] = i as u32;
-                }
+            let moved = self.queued[last];
+            if moved.list != NONE {
+                let to = i as u32;
+                self.point(moved.list, moved.prev, moved.next, to, to);
             }
+            self.queued[i] = moved;
         }
-        self.step.pop();
-        self.prev.pop();
-        self.next.pop();
-        self.list.pop();
+        self.queued.pop();
     }
 }
 

@@ -124,19 +124,37 @@ fn earliest_within(
     t
 }
 
-/// The earliest τ ≥ `from` at which the parabola has moved `reach` or more from where it is at
-/// `from` along the x or the z axis (the ground plane's axes), or infinity.
-pub(crate) fn leaves_column(path: &Parabola, reach: f64, from: f64) -> f64 {
+/// The earliest τ ≥ 0 at which the parabola has moved `reach` (> 0) or more from its start
+/// along the x or the z axis (the ground plane's axes), or infinity.
+pub(crate) fn leaves_column(path: &Parabola, reach: f64) -> f64 {
     let mut first = f64::INFINITY;
-    for axis in [DVec3::X, DVec3::Z] {
-        let (a, b) = (0.5 * axis.dot(path.g), axis.dot(path.v));
-        let moved = axis.dot(path.at(from) - path.p);
-        // x(τ) - x(from) ≥ reach, written -(…) ≤ 0; and x(τ) - x(from) ≤ -reach.
-        first = first
-            .min(next_inside(-a, -b, moved + reach, from))
-            .min(next_inside(a, b, reach - moved, from));
+    for (a, b) in [(path.g.x, path.v.x), (path.g.z, path.v.z)] {
+        let a = 0.5 * a;
+        first = first.min(if a == 0.0 {
+            // Gravity along the ground plane's normal, as it mostly is: a straight line.
+            reach / b.abs()
+        } else {
+            // x(τ) - x(0) ≥ reach, written -(…) ≤ 0; and x(τ) - x(0) ≤ -reach.
+            next_inside(-a, -b, reach, 0.0).min(next_inside(a, b, reach, 0.0))
+        });
     }
     first
+}
+
+/// The earliest τ ≥ `from` at which the parabola is in the half-space `n · x ≤ d + inflate`
+/// (one plane of [`earliest_inside`], without its rounds), or infinity.
+pub(crate) fn earliest_below(
+    path: &Parabola,
+    (n, d): (DVec3, f64),
+    inflate: f64,
+    from: f64,
+) -> f64 {
+    next_inside(
+        0.5 * n.dot(path.g),
+        n.dot(path.v),
+        n.dot(path.p) - d - inflate,
+        from,
+    )
 }
 
 /// The range of `axis · p(τ)` over τ in `[from, to]` (`to` finite).
@@ -311,12 +329,22 @@ mod tests {
             v: DVec3::new(1.0, 0.0, -0.5),
             g: DVec3::new(0.0, -9.81, 0.0),
         };
-        assert!((leaves_column(&path, 0.1, 0.0) - 0.1).abs() < 1e-12);
+        assert!((leaves_column(&path, 0.1) - 0.1).abs() < 1e-12);
         let still = Parabola {
             v: DVec3::ZERO,
             ..path
         };
-        assert_eq!(leaves_column(&still, 0.1, 0.0), f64::INFINITY);
+        assert_eq!(leaves_column(&still, 0.1), f64::INFINITY);
+        // Under a tilted gravity the path bends sideways: x = ½ g_x τ² reaches 0.1 at τ = √0.2.
+        let tilted = Parabola {
+            g: DVec3::new(1.0, -9.81, 0.0),
+            ..still
+        };
+        assert!((leaves_column(&tilted, 0.1) - 0.2f64.sqrt()).abs() < 1e-12);
+        let plane = (DVec3::Y, -1.0);
+        let landing = earliest_below(&path, plane, 0.0, 0.0);
+        let by_rounds = earliest_inside(&path, std::iter::once(plane), 0.0, (0.0, f64::INFINITY));
+        assert_eq!(landing.to_bits(), by_rounds.to_bits());
         let (lo, hi) = range_along(&path, DVec3::Y, 0.0, 1.0);
         assert!((lo + 4.905).abs() < 1e-12 && hi == 0.0, "{lo} {hi}");
     }

@@ -27,7 +27,8 @@ use crate::container::Container;
 use crate::flight::Flight;
 use crate::hull::Hull;
 use crate::parabola_reach::{
-    NEVER, Parabola, earliest_inside, earliest_inside_box, leaves_column, range_along, step_of,
+    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, leaves_column,
+    range_along, step_of,
 };
 use crate::physics::Physics;
 use crate::report::StepReport;
@@ -158,16 +159,11 @@ pub(crate) fn schedule(
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
     let ground_inflate = ROUNDING_FLOOR_M + ROUNDING * path.p.y.abs();
     // Landed when the end of a step finds it below the ground.
-    let ground = earliest_inside(
-        &path,
-        std::iter::once((DVec3::Y, physics.ground_y)),
-        ground_inflate,
-        (0.0, f64::INFINITY),
-    );
+    let ground = earliest_below(&path, (DVec3::Y, physics.ground_y), ground_inflate, 0.0);
     let mut due = step_at(ground);
     // Filed until it has moved a column sideways (its box then spans two columns each way at
     // most, or it is filed as wide), or until just after it lands.
-    let filed_for = leaves_column(&path, flight.tracks_column(), 0.0).min(ground + 2.0 * dt);
+    let filed_for = leaves_column(&path, flight.tracks_column()).min(ground + 2.0 * dt);
     if t + filed_for < clock.start + 2.0 * dt {
         // Too fast to file for two steps: tested every step, a candidate for every move.
         flight.tracks.file_wide(i);

@@ -81,7 +81,12 @@ impl Tracks {
     }
 
     fn columns(&self, lo: DVec3, hi: DVec3) -> (i64, i64, i64, i64) {
-        let at = |v: f64| (v / self.column).floor() as i64;
+        // `floor` without a call into libm: the cast truncates towards zero.
+        let at = |v: f64| {
+            let columns = v / self.column;
+            let whole = columns as i64;
+            whole - i64::from((whole as f64) > columns)
+        };
         (at(lo.x), at(lo.z), at(hi.x), at(hi.z))
     }
 
