@@ -173,6 +173,24 @@ pub(crate) fn range_along(path: &Parabola, axis: DVec3, from: f64, to: f64) -> (
     (lo, hi)
 }
 
+/// The ground-plane (x, z) range of the parabola over τ in `[0, to]` (`to` finite), as a box of
+/// unbounded height: [`range_along`] x and z, with the end worked out once.
+pub(crate) fn ground_plane_range(path: &Parabola, to: f64) -> (DVec3, DVec3) {
+    let end = path.at(to);
+    let mut lo = DVec3::new(path.p.x.min(end.x), f64::NEG_INFINITY, path.p.z.min(end.z));
+    let mut hi = DVec3::new(path.p.x.max(end.x), f64::INFINITY, path.p.z.max(end.z));
+    // Under a tilted gravity the path turns back sideways at most once per axis.
+    for (axis, a, v) in [(0, path.g.x, path.v.x), (2, path.g.z, path.v.z)] {
+        let apex = -v / a;
+        if a != 0.0 && apex > 0.0 && apex < to {
+            let at = path.at(apex)[axis];
+            lo[axis] = lo[axis].min(at);
+            hi[axis] = hi[axis].max(at);
+        }
+    }
+    (lo, hi)
+}
+
 /// Never: the step of a time that does not come.
 pub(crate) const NEVER: u64 = u64::MAX;
 
@@ -347,5 +365,21 @@ mod tests {
         assert_eq!(landing.to_bits(), by_rounds.to_bits());
         let (lo, hi) = range_along(&path, DVec3::Y, 0.0, 1.0);
         assert!((lo + 4.905).abs() < 1e-12 && hi == 0.0, "{lo} {hi}");
+        // The ground-plane range is range_along's x and z, turning back included.
+        for path in [
+            path,
+            tilted,
+            Parabola {
+                v: DVec3::new(-0.5, 1.0, 0.3),
+                ..tilted
+            },
+        ] {
+            let (lo, hi) = ground_plane_range(&path, 0.9);
+            for (k, axis) in [(0, DVec3::X), (2, DVec3::Z)] {
+                let along = range_along(&path, axis, 0.0, 0.9);
+                assert_eq!((lo[k], hi[k]), along, "{path:?}");
+            }
+            assert!(lo.y == f64::NEG_INFINITY && hi.y == f64::INFINITY);
+        }
     }
 }

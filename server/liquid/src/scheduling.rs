@@ -27,8 +27,8 @@ use crate::container::Container;
 use crate::flight::Flight;
 use crate::hull::Hull;
 use crate::parabola_reach::{
-    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, leaves_column,
-    range_along, step_of,
+    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, ground_plane_range,
+    leaves_column, range_along, step_of,
 };
 use crate::physics::Physics;
 use crate::report::StepReport;
@@ -173,12 +173,7 @@ pub(crate) fn schedule(
     // Filed by its ground-plane extent: the height range is found only for particles near a
     // moved container (`take_near_moved` narrows the box), most never are.
     let (lo, hi) = if filed_for.is_finite() {
-        let (x0, x1) = range_along(&path, DVec3::X, 0.0, filed_for);
-        let (z0, z1) = range_along(&path, DVec3::Z, 0.0, filed_for);
-        (
-            DVec3::new(x0, f64::NEG_INFINITY, z0),
-            DVec3::new(x1, f64::INFINITY, z1),
-        )
+        ground_plane_range(&path, filed_for)
     } else {
         (
             DVec3::new(path.p.x, f64::NEG_INFINITY, path.p.z),
