@@ -32,9 +32,8 @@ pub(crate) fn emit_from_sources(
             }
             // Spread a step's particles over the step so a fast tap makes a stream, not clumps.
             let t0 = start + physics.dt * (k as f64 + 0.5) / due as f64;
-            let (jx, jy) = rng.next_normal_pair();
-            let (jz, _) = rng.next_normal_pair();
-            let v0 = source.velocity + physics.jitter * DVec3::new(jx, jy, jz);
+            let jitter = DVec3::new(rng.next_normal(), rng.next_normal(), rng.next_normal());
+            let v0 = source.velocity + physics.jitter * jitter;
             flight.spawn(
                 source.position,
                 v0,
