@@ -1,57 +1,83 @@
 //! The particles' next events in order of step: a wheel of buckets, one per coming step for the
-//! next `WHEEL` steps, and a list of those due later, sorted into the wheel a half turn at a
+//! next `WHEEL` steps, and a bucket of those due later, sorted into the wheel a half turn at a
 //! time. A step takes its bucket without looking at any other particle; a particle's event
-//! moves in O(1). Buckets are doubly linked lists through one record per particle beside the
-//! particle store (its step, list and neighbours together, so that queueing a particle touches
-//! one record and its neighbours'), so nothing grows but with the particles. Indices follow the
-//! store: when it moves its last particle into a freed slot, the queue does too. Owns the order
-//! only; what is due when is `scheduling`'s business.
+//! moves in O(1). A bucket is a chain of chunks of particle indices, filled at its first chunk
+//! and emptied by moving that chunk's last entry into the gap, so that a step reads its
+//! particles straight through (no chasing from particle to particle) and a particle's record
+//! says where it stands. The chunks come from one pool, kept at least as large as any filling
+//! can need (a part-filled chunk per bucket, the rest full) as particles are added, so nothing
+//! grows but with the particles. Indices follow the store: when it moves its last particle
+//! into a freed slot, the queue does too. Owns the order only; what is due when is
+//! `scheduling`'s business.
 
-/// Steps the wheel holds ahead (a power of two); a particle due later waits in the far list.
+/// Steps the wheel holds ahead (a power of two); a particle due later waits in the far bucket.
 const WHEEL: u64 = 4096;
 const HALF: u64 = WHEEL / 2;
-/// No particle: the end of a list.
+/// No particle, chunk or bucket.
 const NONE: u32 = u32::MAX;
-/// The list of particles due beyond the wheel, after the wheel's buckets.
+/// The bucket of particles due beyond the wheel, after the wheel's buckets.
 const FAR: usize = WHEEL as usize;
+const BUCKETS: usize = FAR + 1;
+/// Particle indices per chunk: a chunk fills one 64-byte cache line.
+const CHUNK: usize = 14;
+
+/// Up to `CHUNK` particles of a bucket, and the bucket's next chunk.
+#[derive(Clone, Copy, Debug)]
+struct Chunk {
+    particles: [u32; CHUNK],
+    len: u32,
+    next: u32,
+}
+
+const EMPTY: Chunk = Chunk {
+    particles: [NONE; CHUNK],
+    len: 0,
+    next: NONE,
+};
 
 /// A particle's place in the queue.
 #[derive(Clone, Copy, Debug)]
 struct Queued {
     /// Its due step (meaningful while it is queued).
     step: u64,
-    /// Its list, or `NONE` when it is not queued.
-    list: u32,
-    /// Its neighbours in its list.
-    prev: u32,
-    next: u32,
+    /// Its bucket, or `NONE` when it is not queued, and where in it.
+    bucket: u32,
+    chunk: u32,
+    slot: u32,
 }
 
 const UNQUEUED: Queued = Queued {
     step: 0,
-    list: NONE,
-    prev: NONE,
-    next: NONE,
+    bucket: NONE,
+    chunk: NONE,
+    slot: NONE,
 };
 
 #[derive(Clone, Debug)]
 pub(crate) struct DueQueue {
-    /// `heads[s % WHEEL]`: the first particle due in step s, for s in `turn .. turn + WHEEL`;
-    /// `heads[FAR]`: the first due later.
+    /// `heads[s % WHEEL]`: the first chunk of the bucket of step s, for s in
+    /// `turn .. turn + WHEEL`; `heads[FAR]`: of those due later.
     heads: Vec<u32>,
     /// The first step of the wheel's current half turn (a multiple of `HALF`).
     turn: u64,
     /// Each particle's place.
     queued: Vec<Queued>,
+    chunks: Vec<Chunk>,
+    /// The first unused chunk; unused chunks are chained through `next`.
+    free: u32,
 }
 
 impl Default for DueQueue {
     fn default() -> DueQueue {
-        DueQueue {
-            heads: vec![NONE; FAR + 1],
+        let mut queue = DueQueue {
+            heads: vec![NONE; BUCKETS],
             turn: 0,
             queued: Vec::new(),
-        }
+            chunks: Vec::new(),
+            free: NONE,
+        };
+        queue.reserve_chunks();
+        queue
     }
 }
 
@@ -59,10 +85,25 @@ impl DueQueue {
     /// Makes room for the particle appended to the store, not yet due.
     pub(crate) fn push_particle(&mut self) {
         self.queued.push(UNQUEUED);
+        self.reserve_chunks();
     }
 
-    /// The list a particle due in `step` belongs in.
-    fn list_of(&self, step: u64) -> usize {
+    /// Grows the pool to what the particles can fill: every bucket's first chunk part-filled,
+    /// all others full.
+    fn reserve_chunks(&mut self) {
+        let need = self.queued.len().div_ceil(CHUNK) + BUCKETS;
+        while self.chunks.len() < need {
+            let chunk = self.chunks.len() as u32;
+            self.chunks.push(Chunk {
+                next: self.free,
+                ..EMPTY
+            });
+            self.free = chunk;
+        }
+    }
+
+    /// The bucket a particle due in `step` belongs in.
+    fn bucket_of(&self, step: u64) -> usize {
         if step < self.turn + WHEEL {
             (step % WHEEL) as usize
         } else {
@@ -70,48 +111,68 @@ impl DueQueue {
         }
     }
 
-    fn link(&mut self, i: usize, list: usize) {
-        let head = self.heads[list];
-        if head != NONE {
-            self.queued[head as usize].prev = i as u32;
+    /// Puts particle `i` (not queued) into `bucket`.
+    fn insert(&mut self, i: usize, bucket: usize) {
+        let mut head = self.heads[bucket];
+        if head == NONE || self.chunks[head as usize].len as usize == CHUNK {
+            // The pool holds enough: `reserve_chunks`.
+            let chunk = self.free;
+            self.free = self.chunks[chunk as usize].next;
+            self.chunks[chunk as usize] = Chunk {
+                next: head,
+                ..EMPTY
+            };
+            self.heads[bucket] = chunk;
+            head = chunk;
         }
-        self.heads[list] = i as u32;
+        let chunk = &mut self.chunks[head as usize];
+        let slot = chunk.len;
+        chunk.particles[slot as usize] = i as u32;
+        chunk.len += 1;
         let queued = &mut self.queued[i];
-        (queued.list, queued.prev, queued.next) = (list as u32, NONE, head);
+        (queued.bucket, queued.chunk, queued.slot) = (bucket as u32, head, slot);
     }
 
-    /// Around a particle of `list` between `prev` and `next`: `prev`'s next (or the list's
-    /// head) becomes `after`, and `next`'s prev becomes `before`.
-    fn point(&mut self, list: u32, prev: u32, next: u32, after: u32, before: u32) {
-        if prev == NONE {
-            self.heads[list as usize] = after;
-        } else {
-            self.queued[prev as usize].next = after;
-        }
-        if next != NONE {
-            self.queued[next as usize].prev = before;
-        }
+    fn release(&mut self, chunk: u32) {
+        self.chunks[chunk as usize].next = self.free;
+        self.free = chunk;
     }
 
     /// Takes particle `i` out of the queue (it stays in the store).
     pub(crate) fn take(&mut self, i: usize) {
         let Queued {
-            list, prev, next, ..
+            bucket,
+            chunk,
+            slot,
+            ..
         } = self.queued[i];
-        if list == NONE {
+        if bucket == NONE {
             return;
         }
-        self.point(list, prev, next, next, prev);
-        self.queued[i].list = NONE;
+        // The bucket's last entry fills the gap.
+        let head = self.heads[bucket as usize];
+        let first = &mut self.chunks[head as usize];
+        first.len -= 1;
+        let moved = first.particles[first.len as usize];
+        let emptied = first.len == 0;
+        let next = first.next;
+        self.chunks[chunk as usize].particles[slot as usize] = moved;
+        let place = &mut self.queued[moved as usize];
+        (place.chunk, place.slot) = (chunk, slot);
+        if emptied {
+            self.heads[bucket as usize] = next;
+            self.release(head);
+        }
+        self.queued[i].bucket = NONE;
     }
 
     /// Particle `i` is next due in `step` (not before the wheel's current half turn).
     pub(crate) fn set(&mut self, i: usize, step: u64) {
         let step = step.max(self.turn);
-        let list = self.list_of(step);
-        if self.queued[i].list as usize != list {
+        let bucket = self.bucket_of(step);
+        if self.queued[i].bucket as usize != bucket {
             self.take(i);
-            self.link(i, list);
+            self.insert(i, bucket);
         }
         self.queued[i].step = step;
     }
@@ -119,7 +180,7 @@ impl DueQueue {
     /// Particle `i`'s due step, if it is queued.
     pub(crate) fn due(&self, i: usize) -> Option<u64> {
         let queued = &self.queued[i];
-        (queued.list != NONE).then_some(queued.step)
+        (queued.bucket != NONE).then_some(queued.step)
     }
 
     /// Takes out every particle due in `step` and hands each to `visit`. Steps come one after
@@ -127,14 +188,20 @@ impl DueQueue {
     pub(crate) fn take_due(&mut self, step: u64, mut visit: impl FnMut(usize)) {
         self.advance_to(step);
         let bucket = (step % WHEEL) as usize;
-        let mut i = self.heads[bucket];
+        let mut chunk = self.heads[bucket];
         self.heads[bucket] = NONE;
-        while i != NONE {
-            let queued = &mut self.queued[i as usize];
-            let next = queued.next;
-            queued.list = NONE;
-            visit(i as usize);
-            i = next;
+        while chunk != NONE {
+            let Chunk {
+                particles,
+                len,
+                next,
+            } = self.chunks[chunk as usize];
+            for &i in &particles[..len as usize] {
+                self.queued[i as usize].bucket = NONE;
+                visit(i as usize);
+            }
+            self.release(chunk);
+            chunk = next;
         }
     }
 
@@ -145,15 +212,21 @@ impl DueQueue {
             return;
         }
         self.turn = turn;
-        let mut i = self.heads[FAR];
-        while i != NONE {
-            let Queued { step, next, .. } = self.queued[i as usize];
-            let list = self.list_of(step);
-            if list != FAR {
-                self.take(i as usize);
-                self.link(i as usize, list);
+        let mut chunk = self.heads[FAR];
+        self.heads[FAR] = NONE;
+        while chunk != NONE {
+            let Chunk {
+                particles,
+                len,
+                next,
+            } = self.chunks[chunk as usize];
+            // Released first, so that sorting its particles in needs no more chunks.
+            self.release(chunk);
+            for &i in &particles[..len as usize] {
+                let bucket = self.bucket_of(self.queued[i as usize].step);
+                self.insert(i as usize, bucket);
             }
-            i = next;
+            chunk = next;
         }
     }
 
@@ -163,9 +236,8 @@ impl DueQueue {
         let last = self.queued.len() - 1;
         if i != last {
             let moved = self.queued[last];
-            if moved.list != NONE {
-                let to = i as u32;
-                self.point(moved.list, moved.prev, moved.next, to, to);
+            if moved.bucket != NONE {
+                self.chunks[moved.chunk as usize].particles[moved.slot as usize] = i as u32;
             }
             self.queued[i] = moved;
         }
