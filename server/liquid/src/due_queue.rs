@@ -44,6 +44,9 @@ struct Queued {
     bucket: u32,
     chunk: u32,
     slot: u32,
+    /// The step (plus one) in which it was last taken into a step's particles to test (0:
+    /// never): kept here, beside what a step reads of it anyway.
+    tested_in: u64,
 }
 
 const UNQUEUED: Queued = Queued {
@@ -51,6 +54,7 @@ const UNQUEUED: Queued = Queued {
     bucket: NONE,
     chunk: NONE,
     slot: NONE,
+    tested_in: 0,
 };
 
 #[derive(Clone, Debug)]
@@ -177,14 +181,25 @@ impl DueQueue {
         self.queued[i].step = step;
     }
 
+    /// Particle `i` is taken into step `step`'s particles to test.
+    pub(crate) fn mark_tested(&mut self, i: usize, step: u64) {
+        self.queued[i].tested_in = step + 1;
+    }
+
+    /// Whether particle `i` was taken into step `step`'s particles to test.
+    pub(crate) fn is_tested(&self, i: usize, step: u64) -> bool {
+        self.queued[i].tested_in == step + 1
+    }
+
     /// Particle `i`'s due step, if it is queued.
     pub(crate) fn due(&self, i: usize) -> Option<u64> {
         let queued = &self.queued[i];
         (queued.bucket != NONE).then_some(queued.step)
     }
 
-    /// Takes out every particle due in `step` and hands each to `visit`. Steps come one after
-    /// another: each call's step is the one after the last call's.
+    /// Takes out every particle due in `step`, marks it tested in `step` and hands it to
+    /// `visit`. Steps come one after another: each call's step is the one after the last
+    /// call's.
     pub(crate) fn take_due(&mut self, step: u64, mut visit: impl FnMut(usize)) {
         self.advance_to(step);
         let bucket = (step % WHEEL) as usize;
@@ -197,7 +212,8 @@ impl DueQueue {
                 next,
             } = self.chunks[chunk as usize];
             for &i in &particles[..len as usize] {
-                self.queued[i as usize].bucket = NONE;
+                let queued = &mut self.queued[i as usize];
+                (queued.bucket, queued.tested_in) = (NONE, step + 1);
                 visit(i as usize);
             }
             self.release(chunk);

@@ -1,6 +1,6 @@
 //! Liquid in flight: the particle store, the events of the current step, the next particle id,
-//! and beside the store each particle's next event (`due_queue`), its filed path (`tracks`)
-//! and whether the current step tests it. Every change to a particle goes with its event here,
+//! and beside the store each particle's next event and whether the current step tests it
+//! (`due_queue`) and its filed path (`tracks`). Every change to a particle goes with its event here,
 //! so that viewers that draw particles from their parabolas see every change, and the store
 //! and what stands beside it move together. Owns the bound on particles in flight; knows
 //! nothing of containers or sources (when a particle is due is `scheduling`'s business).
@@ -45,13 +45,11 @@ pub(crate) struct Flight {
     next_id: u64,
     /// The bound on particles in flight (`MAX_PARTICLES` unless the world was given another).
     max_particles: usize,
-    /// Each particle's next event.
+    /// Each particle's next event, and the step that last tested it.
     pub due: DueQueue,
     /// Each particle's coming path, by column.
     pub tracks: Tracks,
     column: f64,
-    /// The step (plus one) in which each particle was last taken into the list to test.
-    pub touched_in: Vec<u64>,
     /// The current step's particles to test.
     pub touched: Vec<u32>,
     /// Particles found near a moved container, before they are sorted out.
@@ -76,7 +74,6 @@ impl Flight {
             due: DueQueue::default(),
             tracks: Tracks::new(column),
             column,
-            touched_in: Vec::new(),
             touched: Vec::with_capacity(1024),
             candidates: Vec::with_capacity(1024),
             unscheduled_from: 0,
@@ -89,12 +86,12 @@ impl Flight {
 
     /// Particle `i` joins the list of particles step `step` tests.
     pub(crate) fn touch(&mut self, i: usize, step: u64) {
-        self.touched_in[i] = step + 1;
+        self.due.mark_tested(i, step);
         self.touched.push(i as u32);
     }
 
     pub(crate) fn is_touched(&self, i: usize, step: u64) -> bool {
-        self.touched_in[i] == step + 1
+        self.due.is_tested(i, step)
     }
 
     /// The particles filed near the ground-plane box `lo..hi`, into `candidates`.
@@ -130,7 +127,6 @@ impl Flight {
         self.emitted_mix.push(mix);
         self.due.push_particle();
         self.tracks.push_particle();
-        self.touched_in.push(0);
         self.events.push(ParticleEvent::Emitted { id, p0, v0, t0 });
     }
 
@@ -168,7 +164,6 @@ impl Flight {
     fn remove(&mut self, i: usize) {
         self.due.swap_remove(i);
         self.tracks.swap_remove(i);
-        self.touched_in.swap_remove(i);
         self.mixes.release(self.particles.mix[i]);
         self.particles.swap_remove(i);
         self.unscheduled_from = self.unscheduled_from.min(self.particles.len());

@@ -126,6 +126,7 @@ fn earliest_within(
 
 /// The earliest τ ≥ 0 at which the parabola has moved `reach` (> 0) or more from its start
 /// along the x or the z axis (the ground plane's axes), or infinity.
+#[inline]
 pub(crate) fn leaves_column(path: &Parabola, reach: f64) -> f64 {
     let mut first = f64::INFINITY;
     for (a, b) in [(path.g.x, path.v.x), (path.g.z, path.v.z)] {
@@ -143,6 +144,7 @@ pub(crate) fn leaves_column(path: &Parabola, reach: f64) -> f64 {
 
 /// The earliest τ ≥ `from` at which the parabola is in the half-space `n · x ≤ d + inflate`
 /// (one plane of [`earliest_inside`], without its rounds), or infinity.
+#[inline]
 pub(crate) fn earliest_below(
     path: &Parabola,
     (n, d): (DVec3, f64),
@@ -175,6 +177,7 @@ pub(crate) fn range_along(path: &Parabola, axis: DVec3, from: f64, to: f64) -> (
 
 /// The ground-plane (x, z) range of the parabola over τ in `[0, to]` (`to` finite), as a box of
 /// unbounded height: [`range_along`] x and z, with the end worked out once.
+#[inline]
 pub(crate) fn ground_plane_range(path: &Parabola, to: f64) -> (DVec3, DVec3) {
     let end = path.at(to);
     let mut lo = DVec3::new(path.p.x.min(end.x), f64::NEG_INFINITY, path.p.z.min(end.z));
@@ -197,6 +200,7 @@ pub(crate) const NEVER: u64 = u64::MAX;
 /// The step that world time `t` falls in, counting from step `from`, which starts at `start`
 /// (steps are `dt` long), or one step earlier when `t` is within rounding of a step's start:
 /// the world adds `dt` to its time each step, so step starts carry that sum's rounding.
+#[inline]
 pub(crate) fn step_of(t: f64, from: u64, start: f64, dt: f64) -> u64 {
     if t == f64::INFINITY {
         return NEVER;

@@ -240,11 +240,9 @@ pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepR
     let Flight {
         due: queue,
         touched,
-        touched_in,
         ..
     } = flight;
     queue.take_due(clock.step, |i| {
-        touched_in[i] = clock.step + 1;
         touched.push(i as u32);
         due += 1;
     });

@@ -151,7 +151,9 @@ impl Tracks {
             return;
         }
         self.point(list, prev, next, next, prev);
-        self.filed[i] = NOWHERE;
+        // Its box is left as it was: read only while filed, and rewritten when filed again.
+        let filed = &mut self.filed[i];
+        (filed.list, filed.prev, filed.next, filed.until) = (NONE, NONE, NONE, f64::INFINITY);
     }
 
     /// Around a particle of `list` between `prev` and `next`: `prev`'s next (or the list's
