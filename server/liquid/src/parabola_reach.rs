@@ -67,15 +67,43 @@ pub(crate) fn earliest_inside(
     inflate: f64,
     range: (f64, f64),
 ) -> f64 {
-    let count = planes.clone().count();
-    let quadratics = planes.map(|(n, d)| {
+    let quadratic = |(n, d): (DVec3, f64)| {
         (
             0.5 * n.dot(path.g),
             n.dot(path.v),
             n.dot(path.p) - d - inflate,
         )
-    });
-    earliest_within(quadratics, count, range)
+    };
+    // The first round of `earliest_within`: each plane moves `t` on to where it holds.
+    let (from, until) = range;
+    let mut t = from;
+    let mut last_to_move = None;
+    for (k, plane) in planes.clone().enumerate() {
+        let (a, b, c) = quadratic(plane);
+        let next = next_inside(a, b, c, t);
+        if next > t {
+            t = next;
+            last_to_move = Some(k);
+            if t > until {
+                return t;
+            }
+        }
+    }
+    let Some(last_to_move) = last_to_move else {
+        return t;
+    };
+    // Most paths are then inside the planes before the last that moved `t` too: checked at
+    // the one point, not as quadratics again (rounding either way only ends it early).
+    let at = path.at(t);
+    if planes
+        .clone()
+        .take(last_to_move)
+        .all(|(n, d)| n.dot(at) - d - inflate <= 0.0)
+    {
+        return t;
+    }
+    let count = planes.clone().count();
+    earliest_within(planes.map(quadratic), count, (t, until))
 }
 
 /// [`earliest_inside`] for the box `lo..hi` grown by `inflate` on every side: its planes'
