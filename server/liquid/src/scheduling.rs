@@ -32,7 +32,7 @@ use crate::parabola_reach::{
 };
 use crate::physics::Physics;
 use crate::report::StepReport;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// A step of the world: its number and the times it starts and ends.
 #[derive(Clone, Copy, Debug)]
@@ -53,6 +53,10 @@ impl StepClock {
     }
 }
 
+/// Scenes with up to this many containers test a new path against each container's box in
+/// the grid, without the grid's cells.
+const FEW_CONTAINERS: usize = 8;
+
 /// Positions computed in different frames and by different sums agree to about 1e-15 of their
 /// size; a region's planes are pushed out by this fraction of the distances involved, beyond
 /// the chord's sag, so that rounding cannot hide a crossing.
@@ -62,7 +66,13 @@ const ROUNDING_FLOOR_M: f64 = 1e-9;
 
 /// How far the chord over a step can stray from the parabola: `|g| Δt² / 8`, and rounding.
 fn sag(physics: &Physics) -> f64 {
-    physics.gravity.length() * physics.dt * physics.dt / 8.0 + ROUNDING_FLOOR_M
+    size(physics.gravity) * physics.dt * physics.dt / 8.0 + ROUNDING_FLOOR_M
+}
+
+/// A bound on a vector's length without a square root (its 1-norm): where only a bound is
+/// wanted, as for rounding's share, a larger one only errs early.
+fn size(v: DVec3) -> f64 {
+    v.abs().element_sum()
 }
 
 /// Particle `i`'s parabola from the later of `from` and its start (τ = 0 there), and that time.
@@ -110,7 +120,7 @@ fn step_reaching(
         clock.start - t + (bound - clock.step) as f64 * dt + dt
     };
     let sphere = container.derived.sphere;
-    let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
+    let inflate = sag(physics) + ROUNDING * (size(sphere.center) + size(path.p));
     let enclosing_box = (
         sphere.center - DVec3::splat(sphere.radius),
         sphere.center + DVec3::splat(sphere.radius),
@@ -123,13 +133,21 @@ fn step_reaching(
         return step_at(enters_box);
     }
     let pose = container.pose;
-    let turn = pose.orientation.inverse();
-    let local = Parabola {
-        p: pose.to_local(path.p),
-        v: turn * path.v,
-        g: turn * path.g,
+    let local = if pose.orientation == DQuat::IDENTITY {
+        // Upright, as a fixed container mostly is: what the turns below would give.
+        Parabola {
+            p: path.p - pose.position,
+            ..*path
+        }
+    } else {
+        let turn = pose.orientation.inverse();
+        Parabola {
+            p: pose.to_local(path.p),
+            v: turn * path.v,
+            g: turn * path.g,
+        }
     };
-    let inflate = inflate + ROUNDING * local.p.length();
+    let inflate = inflate + ROUNDING * size(local.p);
     let mut first = NEVER;
     for r in 0..hull.regions() {
         let tau = earliest_inside(
@@ -189,7 +207,7 @@ pub(crate) fn schedule(
     let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
     // Nothing comes before the step it is due in already.
     if due > clock.step {
-        grid.for_each_near(grid_lo, grid_hi, |c| {
+        let mut reach = |c: usize| {
             due = due.min(step_reaching(
                 &containers[c],
                 &hulls[c],
@@ -200,7 +218,18 @@ pub(crate) fn schedule(
                 due,
                 Reach::Regions,
             ));
-        });
+        };
+        if containers.len() <= FEW_CONTAINERS {
+            // The grid's own test on each container's box costs less than finding cells.
+            for c in 0..containers.len() {
+                let (box_lo, box_hi) = grid.box_of(c);
+                if !(grid_hi.cmplt(box_lo).any() || grid_lo.cmpgt(box_hi).any()) {
+                    reach(c);
+                }
+            }
+        } else {
+            grid.for_each_near(grid_lo, grid_hi, reach);
+        }
     }
     flight.due.set(i, due);
     let until = if filed_for.is_finite() {
