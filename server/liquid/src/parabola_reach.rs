@@ -233,9 +233,12 @@ pub(crate) fn step_of(t: f64, from: u64, start: f64, dt: f64) -> u64 {
     if t == f64::INFINITY {
         return NEVER;
     }
-    let steps = (t - start) / dt;
+    // By the step's reciprocal, worked out while `t` is: a product's rounding is far inside
+    // the guard.
+    let per_step = 1.0 / dt;
+    let steps = (t - start) * per_step;
     // A thousandth of a step, and the rounding of `steps` additions to times of this size.
-    let guard = 1e-3 + steps.abs() * 4.5e-16 * start.abs().max(t.abs()) / dt;
+    let guard = 1e-3 + steps.abs() * 4.5e-16 * start.abs().max(t.abs()) * per_step;
     from.saturating_add((steps - guard).max(0.0) as u64)
 }
 

@@ -7,11 +7,16 @@ use std::sync::OnceLock;
 #[derive(Clone, Debug)]
 pub struct SplitMix64 {
     state: u64,
+    /// The ziggurat's tables, looked up once.
+    ziggurat: &'static Ziggurat,
 }
 
 impl SplitMix64 {
     pub fn new(seed: u64) -> SplitMix64 {
-        SplitMix64 { state: seed }
+        SplitMix64 {
+            state: seed,
+            ziggurat: ziggurat(),
+        }
     }
 
     pub fn next_u64(&mut self) -> u64 {
@@ -33,7 +38,7 @@ impl SplitMix64 {
     /// the answer. Otherwise the point is kept with the probability that it lies under the
     /// curve, or the base layer's tail is drawn beyond `R`, and else a new word is drawn.
     pub fn next_normal(&mut self) -> f64 {
-        let Ziggurat { x, f } = ziggurat();
+        let Ziggurat { x, f } = self.ziggurat;
         loop {
             let bits = self.next_u64();
             let layer = (bits & 0xff) as usize;
@@ -84,6 +89,12 @@ const ZIGGURAT_V: f64 = 0.004_928_673_233_99;
 struct Ziggurat {
     x: [f64; LAYERS + 1],
     f: [f64; LAYERS + 1],
+}
+
+impl std::fmt::Debug for Ziggurat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Ziggurat({LAYERS} layers)")
+    }
 }
 
 /// The tables, worked out once: each layer's top edge is where the density has grown by the

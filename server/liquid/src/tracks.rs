@@ -51,8 +51,8 @@ const NOWHERE: Filed = Filed {
 
 #[derive(Clone, Debug)]
 pub(crate) struct Tracks {
-    /// Column side (m).
-    column: f64,
+    /// Columns per metre: the reciprocal of their side.
+    per_metre: f64,
     /// The first particle of each list: `SPANS` lists for each of the `BUCKETS` buckets of
     /// columns, then the wide.
     heads: Vec<u32>,
@@ -67,7 +67,7 @@ pub(crate) struct Tracks {
 impl Tracks {
     pub(crate) fn new(column: f64) -> Tracks {
         Tracks {
-            column,
+            per_metre: 1.0 / column,
             heads: vec![NONE; WIDE + 1],
             filed: Vec::new(),
             list_seen: vec![0; WIDE],
@@ -83,7 +83,7 @@ impl Tracks {
     fn columns(&self, lo: DVec3, hi: DVec3) -> (i64, i64, i64, i64) {
         // `floor` without a call into libm: the cast truncates towards zero.
         let at = |v: f64| {
-            let columns = v / self.column;
+            let columns = v * self.per_metre;
             let whole = columns as i64;
             whole - i64::from((whole as f64) > columns)
         };
