@@ -67,15 +67,43 @@ pub(crate) fn earliest_inside(
     inflate: f64,
     range: (f64, f64),
 ) -> f64 {
-    let count = planes.clone().count();
-    let quadratics = planes.map(|(n, d)| {
+    let quadratic = |(n, d): (DVec3, f64)| {
         (
             0.5 * n.dot(path.g),
             n.dot(path.v),
             n.dot(path.p) - d - inflate,
         )
-    });
-    earliest_within(quadratics, count, range)
+    };
+    // The first round of `earliest_within`: each plane moves `t` on to where it holds.
+    let (from, until) = range;
+    let mut t = from;
+    let mut last_to_move = None;
+    for (k, plane) in planes.clone().enumerate() {
+        let (a, b, c) = quadratic(plane);
+        let next = next_inside(a, b, c, t);
+        if next > t {
+            t = next;
+            last_to_move = Some(k);
+            if t > until {
+                return t;
+            }
+        }
+    }
+    let Some(last_to_move) = last_to_move else {
+        return t;
+    };
+    // Most paths are then inside the planes before the last that moved `t` too: checked at
+    // the one point, not as quadratics again (rounding either way only ends it early).
+    let at = path.at(t);
+    if planes
+        .clone()
+        .take(last_to_move)
+        .all(|(n, d)| n.dot(at) - d - inflate <= 0.0)
+    {
+        return t;
+    }
+    let count = planes.clone().count();
+    earliest_within(planes.map(quadratic), count, (t, until))
 }
 
 /// [`earliest_inside`] for the box `lo..hi` grown by `inflate` on every side: its planes'
@@ -124,19 +152,39 @@ fn earliest_within(
     t
 }
 
-/// The earliest τ ≥ `from` at which the parabola has moved `reach` or more from where it is at
-/// `from` along the x or the z axis (the ground plane's axes), or infinity.
-pub(crate) fn leaves_column(path: &Parabola, reach: f64, from: f64) -> f64 {
+/// The earliest τ ≥ 0 at which the parabola has moved `reach` (> 0) or more from its start
+/// along the x or the z axis (the ground plane's axes), or infinity.
+#[inline]
+pub(crate) fn leaves_column(path: &Parabola, reach: f64) -> f64 {
     let mut first = f64::INFINITY;
-    for axis in [DVec3::X, DVec3::Z] {
-        let (a, b) = (0.5 * axis.dot(path.g), axis.dot(path.v));
-        let moved = axis.dot(path.at(from) - path.p);
-        // x(τ) - x(from) ≥ reach, written -(…) ≤ 0; and x(τ) - x(from) ≤ -reach.
-        first = first
-            .min(next_inside(-a, -b, moved + reach, from))
-            .min(next_inside(a, b, reach - moved, from));
+    for (a, b) in [(path.g.x, path.v.x), (path.g.z, path.v.z)] {
+        let a = 0.5 * a;
+        first = first.min(if a == 0.0 {
+            // Gravity along the ground plane's normal, as it mostly is: a straight line.
+            reach / b.abs()
+        } else {
+            // x(τ) - x(0) ≥ reach, written -(…) ≤ 0; and x(τ) - x(0) ≤ -reach.
+            next_inside(-a, -b, reach, 0.0).min(next_inside(a, b, reach, 0.0))
+        });
     }
     first
+}
+
+/// The earliest τ ≥ `from` at which the parabola is in the half-space `n · x ≤ d + inflate`
+/// (one plane of [`earliest_inside`], without its rounds), or infinity.
+#[inline]
+pub(crate) fn earliest_below(
+    path: &Parabola,
+    (n, d): (DVec3, f64),
+    inflate: f64,
+    from: f64,
+) -> f64 {
+    next_inside(
+        0.5 * n.dot(path.g),
+        n.dot(path.v),
+        n.dot(path.p) - d - inflate,
+        from,
+    )
 }
 
 /// The range of `axis · p(τ)` over τ in `[from, to]` (`to` finite).
@@ -155,19 +203,42 @@ pub(crate) fn range_along(path: &Parabola, axis: DVec3, from: f64, to: f64) -> (
     (lo, hi)
 }
 
+/// The ground-plane (x, z) range of the parabola over τ in `[0, to]` (`to` finite), as a box of
+/// unbounded height: [`range_along`] x and z, with the end worked out once.
+#[inline]
+pub(crate) fn ground_plane_range(path: &Parabola, to: f64) -> (DVec3, DVec3) {
+    let end = path.at(to);
+    let mut lo = DVec3::new(path.p.x.min(end.x), f64::NEG_INFINITY, path.p.z.min(end.z));
+    let mut hi = DVec3::new(path.p.x.max(end.x), f64::INFINITY, path.p.z.max(end.z));
+    // Under a tilted gravity the path turns back sideways at most once per axis.
+    for (axis, a, v) in [(0, path.g.x, path.v.x), (2, path.g.z, path.v.z)] {
+        let apex = -v / a;
+        if a != 0.0 && apex > 0.0 && apex < to {
+            let at = path.at(apex)[axis];
+            lo[axis] = lo[axis].min(at);
+            hi[axis] = hi[axis].max(at);
+        }
+    }
+    (lo, hi)
+}
+
 /// Never: the step of a time that does not come.
 pub(crate) const NEVER: u64 = u64::MAX;
 
 /// The step that world time `t` falls in, counting from step `from`, which starts at `start`
 /// (steps are `dt` long), or one step earlier when `t` is within rounding of a step's start:
 /// the world adds `dt` to its time each step, so step starts carry that sum's rounding.
+#[inline]
 pub(crate) fn step_of(t: f64, from: u64, start: f64, dt: f64) -> u64 {
     if t == f64::INFINITY {
         return NEVER;
     }
-    let steps = (t - start) / dt;
+    // By the step's reciprocal, worked out while `t` is: a product's rounding is far inside
+    // the guard.
+    let per_step = 1.0 / dt;
+    let steps = (t - start) * per_step;
     // A thousandth of a step, and the rounding of `steps` additions to times of this size.
-    let guard = 1e-3 + steps.abs() * 4.5e-16 * start.abs().max(t.abs()) / dt;
+    let guard = 1e-3 + steps.abs() * 4.5e-16 * start.abs().max(t.abs()) * per_step;
     from.saturating_add((steps - guard).max(0.0) as u64)
 }
 
@@ -311,13 +382,39 @@ mod tests {
             v: DVec3::new(1.0, 0.0, -0.5),
             g: DVec3::new(0.0, -9.81, 0.0),
         };
-        assert!((leaves_column(&path, 0.1, 0.0) - 0.1).abs() < 1e-12);
+        assert!((leaves_column(&path, 0.1) - 0.1).abs() < 1e-12);
         let still = Parabola {
             v: DVec3::ZERO,
             ..path
         };
-        assert_eq!(leaves_column(&still, 0.1, 0.0), f64::INFINITY);
+        assert_eq!(leaves_column(&still, 0.1), f64::INFINITY);
+        // Under a tilted gravity the path bends sideways: x = ½ g_x τ² reaches 0.1 at τ = √0.2.
+        let tilted = Parabola {
+            g: DVec3::new(1.0, -9.81, 0.0),
+            ..still
+        };
+        assert!((leaves_column(&tilted, 0.1) - 0.2f64.sqrt()).abs() < 1e-12);
+        let plane = (DVec3::Y, -1.0);
+        let landing = earliest_below(&path, plane, 0.0, 0.0);
+        let by_rounds = earliest_inside(&path, std::iter::once(plane), 0.0, (0.0, f64::INFINITY));
+        assert_eq!(landing.to_bits(), by_rounds.to_bits());
         let (lo, hi) = range_along(&path, DVec3::Y, 0.0, 1.0);
         assert!((lo + 4.905).abs() < 1e-12 && hi == 0.0, "{lo} {hi}");
+        // The ground-plane range is range_along's x and z, turning back included.
+        for path in [
+            path,
+            tilted,
+            Parabola {
+                v: DVec3::new(-0.5, 1.0, 0.3),
+                ..tilted
+            },
+        ] {
+            let (lo, hi) = ground_plane_range(&path, 0.9);
+            for (k, axis) in [(0, DVec3::X), (2, DVec3::Z)] {
+                let along = range_along(&path, axis, 0.0, 0.9);
+                assert_eq!((lo[k], hi[k]), along, "{path:?}");
+            }
+            assert!(lo.y == f64::NEG_INFINITY && hi.y == f64::INFINITY);
+        }
     }
 }

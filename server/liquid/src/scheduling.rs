@@ -27,11 +27,12 @@ use crate::container::Container;
 use crate::flight::Flight;
 use crate::hull::Hull;
 use crate::parabola_reach::{
-    NEVER, Parabola, earliest_inside, earliest_inside_box, leaves_column, range_along, step_of,
+    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, ground_plane_range,
+    leaves_column, range_along, step_of,
 };
 use crate::physics::Physics;
 use crate::report::StepReport;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// A step of the world: its number and the times it starts and ends.
 #[derive(Clone, Copy, Debug)]
@@ -52,6 +53,10 @@ impl StepClock {
     }
 }
 
+/// Scenes with up to this many containers test a new path against each container's box in
+/// the grid, without the grid's cells.
+const FEW_CONTAINERS: usize = 8;
+
 /// Positions computed in different frames and by different sums agree to about 1e-15 of their
 /// size; a region's planes are pushed out by this fraction of the distances involved, beyond
 /// the chord's sag, so that rounding cannot hide a crossing.
@@ -61,7 +66,13 @@ const ROUNDING_FLOOR_M: f64 = 1e-9;
 
 /// How far the chord over a step can stray from the parabola: `|g| Δt² / 8`, and rounding.
 fn sag(physics: &Physics) -> f64 {
-    physics.gravity.length() * physics.dt * physics.dt / 8.0 + ROUNDING_FLOOR_M
+    size(physics.gravity) * physics.dt * physics.dt / 8.0 + ROUNDING_FLOOR_M
+}
+
+/// A bound on a vector's length without a square root (its 1-norm): where only a bound is
+/// wanted, as for rounding's share, a larger one only errs early.
+fn size(v: DVec3) -> f64 {
+    v.abs().element_sum()
 }
 
 /// Particle `i`'s parabola from the later of `from` and its start (τ = 0 there), and that time.
@@ -109,7 +120,7 @@ fn step_reaching(
         clock.start - t + (bound - clock.step) as f64 * dt + dt
     };
     let sphere = container.derived.sphere;
-    let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
+    let inflate = sag(physics) + ROUNDING * (size(sphere.center) + size(path.p));
     let enclosing_box = (
         sphere.center - DVec3::splat(sphere.radius),
         sphere.center + DVec3::splat(sphere.radius),
@@ -122,13 +133,21 @@ fn step_reaching(
         return step_at(enters_box);
     }
     let pose = container.pose;
-    let turn = pose.orientation.inverse();
-    let local = Parabola {
-        p: pose.to_local(path.p),
-        v: turn * path.v,
-        g: turn * path.g,
+    let local = if pose.orientation == DQuat::IDENTITY {
+        // Upright, as a fixed container mostly is: what the turns below would give.
+        Parabola {
+            p: path.p - pose.position,
+            ..*path
+        }
+    } else {
+        let turn = pose.orientation.inverse();
+        Parabola {
+            p: pose.to_local(path.p),
+            v: turn * path.v,
+            g: turn * path.g,
+        }
     };
-    let inflate = inflate + ROUNDING * local.p.length();
+    let inflate = inflate + ROUNDING * size(local.p);
     let mut first = NEVER;
     for r in 0..hull.regions() {
         let tau = earliest_inside(
@@ -158,16 +177,11 @@ pub(crate) fn schedule(
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
     let ground_inflate = ROUNDING_FLOOR_M + ROUNDING * path.p.y.abs();
     // Landed when the end of a step finds it below the ground.
-    let ground = earliest_inside(
-        &path,
-        std::iter::once((DVec3::Y, physics.ground_y)),
-        ground_inflate,
-        (0.0, f64::INFINITY),
-    );
+    let ground = earliest_below(&path, (DVec3::Y, physics.ground_y), ground_inflate, 0.0);
     let mut due = step_at(ground);
     // Filed until it has moved a column sideways (its box then spans two columns each way at
     // most, or it is filed as wide), or until just after it lands.
-    let filed_for = leaves_column(&path, flight.tracks_column(), 0.0).min(ground + 2.0 * dt);
+    let filed_for = leaves_column(&path, flight.tracks_column()).min(ground + 2.0 * dt);
     if t + filed_for < clock.start + 2.0 * dt {
         // Too fast to file for two steps: tested every step, a candidate for every move.
         flight.tracks.file_wide(i);
@@ -177,12 +191,7 @@ pub(crate) fn schedule(
     // Filed by its ground-plane extent: the height range is found only for particles near a
     // moved container (`take_near_moved` narrows the box), most never are.
     let (lo, hi) = if filed_for.is_finite() {
-        let (x0, x1) = range_along(&path, DVec3::X, 0.0, filed_for);
-        let (z0, z1) = range_along(&path, DVec3::Z, 0.0, filed_for);
-        (
-            DVec3::new(x0, f64::NEG_INFINITY, z0),
-            DVec3::new(x1, f64::INFINITY, z1),
-        )
+        ground_plane_range(&path, filed_for)
     } else {
         (
             DVec3::new(path.p.x, f64::NEG_INFINITY, path.p.z),
@@ -198,7 +207,7 @@ pub(crate) fn schedule(
     let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
     // Nothing comes before the step it is due in already.
     if due > clock.step {
-        grid.for_each_near(grid_lo, grid_hi, |c| {
+        let mut reach = |c: usize| {
             due = due.min(step_reaching(
                 &containers[c],
                 &hulls[c],
@@ -209,7 +218,18 @@ pub(crate) fn schedule(
                 due,
                 Reach::Regions,
             ));
-        });
+        };
+        if containers.len() <= FEW_CONTAINERS {
+            // The grid's own test on each container's box costs less than finding cells.
+            for c in 0..containers.len() {
+                let (box_lo, box_hi) = grid.box_of(c);
+                if !(grid_hi.cmplt(box_lo).any() || grid_lo.cmpgt(box_hi).any()) {
+                    reach(c);
+                }
+            }
+        } else {
+            grid.for_each_near(grid_lo, grid_hi, reach);
+        }
     }
     flight.due.set(i, due);
     let until = if filed_for.is_finite() {
@@ -249,11 +269,9 @@ pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepR
     let Flight {
         due: queue,
         touched,
-        touched_in,
         ..
     } = flight;
     queue.take_due(clock.step, |i| {
-        touched_in[i] = clock.step + 1;
         touched.push(i as u32);
         due += 1;
     });
