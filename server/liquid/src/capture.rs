@@ -170,7 +170,7 @@ pub(crate) fn advance_particles(
     match check {
         ParticleCheck::Events => {
             scheduling::take_due(flight, clock, report);
-            scheduling::take_near_moved(flight, containers, hulls, grid, report, physics, clock);
+            scheduling::take_near_moved(flight, containers, grid, report, physics, clock);
         }
         ParticleCheck::EveryParticle => {
             scheduling::take_due(flight, clock, report);

@@ -9,6 +9,7 @@ use crate::composition::{MAX_SPECIES, SpeciesMl};
 use crate::due_queue::DueQueue;
 use crate::events::ParticleEvent;
 use crate::mix_table::MixTable;
+use crate::moved_candidates::Skins;
 use crate::particles::Particles;
 use crate::tracks::Tracks;
 use glam::DVec3;
@@ -56,6 +57,8 @@ pub(crate) struct Flight {
     pub touched: Vec<u32>,
     /// Particles found near a moved container, before they are sorted out.
     pub candidates: Vec<u32>,
+    /// The moving containers' skins, which bound the events of the particles near them.
+    pub skins: Skins,
     /// Particles from this index on were spawned since the last scheduling.
     pub unscheduled_from: usize,
 }
@@ -79,6 +82,7 @@ impl Flight {
             touched_in: Vec::new(),
             touched: Vec::with_capacity(1024),
             candidates: Vec::with_capacity(1024),
+            skins: Skins::default(),
             unscheduled_from: 0,
         }
     }

@@ -1,13 +1,10 @@
 //! Each container's regions as the half-spaces that bound them (local frame), for finding when
 //! a particle's parabola can first be inside one (`scheduling`). Coplanar faces (a wall quad's
 //! two triangles, the mouth's fan) give one plane. Dropping a plane only enlarges the region,
-//! so the near-duplicates dropped here can only make an event earlier. Also the box around
-//! every region's vertices, which bounds the container more tightly than its sphere does.
-//! Built once per scene.
+//! so the near-duplicates dropped here can only make an event earlier. Built once per scene.
 
 use crate::geometry::RegionTree;
-use crate::pose::Pose;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
 /// Planes whose normals and offsets agree this closely (offsets relative to the cavity's size)
 /// are one plane.
@@ -19,21 +16,13 @@ pub(crate) struct Hull {
     planes: Vec<(DVec3, f64)>,
     /// `planes[ranges[r].0 .. ranges[r].1]` bound region r.
     ranges: Vec<(u32, u32)>,
-    /// Centre and half extents of the box around all regions' vertices (local frame).
-    centre: DVec3,
-    half: DVec3,
 }
 
 impl Hull {
     pub(crate) fn of(regions: &RegionTree) -> Hull {
         let mut planes: Vec<(DVec3, f64)> = Vec::new();
         let mut ranges = Vec::new();
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for region in regions.regions() {
-            for &v in region.cavity.vertices() {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
             let start = planes.len();
             let scale = region
                 .cavity
@@ -51,21 +40,7 @@ impl Hull {
             }
             ranges.push((start as u32, planes.len() as u32));
         }
-        Hull {
-            planes,
-            ranges,
-            centre: 0.5 * (lo + hi),
-            half: 0.5 * (hi - lo),
-        }
-    }
-
-    /// A world box holding the container's vertices at `pose`, up to rounding (the local
-    /// box turned: its centre moved, its half extents through the rotation's absolute values).
-    pub(crate) fn world_box(&self, pose: &Pose) -> (DVec3, DVec3) {
-        let turn = DMat3::from_quat(pose.orientation);
-        let abs = DMat3::from_cols(turn.x_axis.abs(), turn.y_axis.abs(), turn.z_axis.abs());
-        let (centre, half) = (pose.to_world(self.centre), abs * self.half);
-        (centre - half, centre + half)
+        Hull { planes, ranges }
     }
 
     pub(crate) fn regions(&self) -> usize {

@@ -39,6 +39,7 @@ mod joined_surface;
 pub mod ledger;
 mod mix_table;
 mod monotone_root;
+mod moved_candidates;
 mod outflow;
 mod parabola_reach;
 pub mod particles;

@@ -28,7 +28,8 @@ pub struct StepReport {
     /// Particles tested because their next event was due.
     pub particle_events_due: u64,
     /// Particles tested, not being due, because their path over the step met the swept box of
-    /// a container that moved.
+    /// a container that moved, found when the container's skin was renewed (while a skin
+    /// holds, the particles whose paths are inside it are due instead: `moved_candidates`).
     pub particles_near_moved: u64,
     /// Bubbles that entered gas-tight containers through their covered mouths (the glug).
     pub bubbles: u64,

@@ -13,11 +13,19 @@
 //! path can reach before its next event, at the container's pose after the step. The ground is
 //! a half-space too. Rounding only moves a time earlier (`parabola_reach`).
 //!
-//! Containers that move break that bound, so each moved container's swept box finds the
-//! particles whose coming paths cross its columns (`tracks`). A particle's chord that meets the
-//! box this step is tested now; any other has its event brought forward to when it can reach
-//! the container at its new pose. So that every path a moved container may meet is filed, a
-//! particle's event also comes no later than the step before its path leaves its filed box.
+//! Containers that move break that bound. A moving container has a skin (`moved_candidates`):
+//! its swept box grown by a margin, kept while the swept box stays inside it. When a skin is
+//! grown, it finds the particles whose coming paths cross its columns (`tracks`): a particle's
+//! chord that meets the swept box is tested now; any other has its event brought forward to
+//! the first step its parabola can come within the chord's sag of the skin. Every particle
+//! scheduled while the skin holds gets the same bound, in place of the container's regions.
+//! So while the skin holds, every particle's event comes no later than the first step its
+//! chord can meet the skin, and the swept box is inside the skin: a path the moving container
+//! may meet is due, hence tested, in every step its chord meets the container's box, with
+//! nothing looked at in the steps the skin is kept. When the container comes to rest inside
+//! its skin, the same bound holds for its resting pose (its regions are inside the skin), so
+//! the events err early there too. So that every path a skin may meet is filed, a particle's
+//! event also comes no later than the step before its path leaves its filed box.
 //!
 //! Takes the flight, the containers and their hulls, the containers' broad phase and the
 //! physics; changes only the flight's queue, filing and the step's list of particles to test.
@@ -26,6 +34,7 @@ use crate::broad_phase::Grid;
 use crate::container::Container;
 use crate::flight::Flight;
 use crate::hull::Hull;
+use crate::moved_candidates::Skin;
 use crate::parabola_reach::{
     NEVER, Parabola, earliest_inside, earliest_inside_box, leaves_column, range_along, step_of,
 };
@@ -76,20 +85,52 @@ fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f
     (path, t)
 }
 
-/// How closely `step_reaching` looks.
-#[derive(Clone, Copy, PartialEq)]
-enum Reach {
-    /// The container's regions, if the path enters its enclosing box.
-    Regions,
-    /// Its enclosing box only: for a container that is moving, near which a particle is
-    /// tested whenever its chord meets the swept box anyway.
-    EnclosingBox,
+/// When `path` (from world time `t`) can first enter the box `lo..hi` grown by `inflate`,
+/// from `clock`'s step on: the time τ since `t`, and τ at the start of the step after `bound`
+/// (beyond which nothing found matters; infinite for `NEVER`).
+fn box_entry(
+    path: &Parabola,
+    t: f64,
+    ((lo, hi), inflate): ((DVec3, DVec3), f64),
+    clock: StepClock,
+    physics: &Physics,
+    bound: u64,
+) -> (f64, f64) {
+    let until = if bound == NEVER {
+        f64::INFINITY
+    } else {
+        clock.start - t + (bound - clock.step) as f64 * physics.dt + physics.dt
+    };
+    (
+        earliest_inside_box(path, (lo, hi), inflate, (0.0, until)),
+        until,
+    )
+}
+
+/// The first step, from `clock`'s, in which `path` (from world time `t`) can enter the box
+/// `lo..hi` (grown by the chord's sag and rounding), or any step from `bound` on when it
+/// cannot before `bound`.
+fn step_entering_box(
+    path: &Parabola,
+    t: f64,
+    (lo, hi): (DVec3, DVec3),
+    clock: StepClock,
+    physics: &Physics,
+    bound: u64,
+) -> u64 {
+    let inflate = sag(physics) + ROUNDING * (lo.abs().max(hi.abs()).length() + path.p.length());
+    let (enters, until) = box_entry(path, t, ((lo, hi), inflate), clock, physics, bound);
+    let step = step_of(t + enters, clock.step, clock.start, physics.dt);
+    if enters > until {
+        step.max(bound)
+    } else {
+        step
+    }
 }
 
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
 /// `container`'s regions at its current pose, or any step from `bound` on when it cannot
 /// before `bound`. The container's enclosing box is tried first: most paths never enter it.
-#[allow(clippy::too_many_arguments)] // the path, its container, the clock and the bound
 fn step_reaching(
     container: &Container,
     hull: &Hull,
@@ -98,28 +139,18 @@ fn step_reaching(
     clock: StepClock,
     physics: &Physics,
     bound: u64,
-    reach: Reach,
 ) -> u64 {
     let dt = physics.dt;
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
-    // The step `bound` starts about here; beyond it nothing found matters.
-    let until = if bound == NEVER {
-        f64::INFINITY
-    } else {
-        clock.start - t + (bound - clock.step) as f64 * dt + dt
-    };
     let sphere = container.derived.sphere;
-    let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
     let enclosing_box = (
         sphere.center - DVec3::splat(sphere.radius),
         sphere.center + DVec3::splat(sphere.radius),
     );
-    let enters_box = earliest_inside_box(path, enclosing_box, inflate, (0.0, until));
+    let inflate = sag(physics) + ROUNDING * (sphere.center.length() + path.p.length());
+    let (enters_box, until) = box_entry(path, t, (enclosing_box, inflate), clock, physics, bound);
     if enters_box > until {
         return step_at(enters_box).max(bound);
-    }
-    if reach == Reach::EnclosingBox {
-        return step_at(enters_box);
     }
     let pose = container.pose;
     let turn = pose.orientation.inverse();
@@ -196,19 +227,37 @@ pub(crate) fn schedule(
         due = clock.step;
     }
     let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
-    // Nothing comes before the step it is due in already.
-    if due > clock.step {
-        grid.for_each_near(grid_lo, grid_hi, |c| {
-            due = due.min(step_reaching(
-                &containers[c],
-                &hulls[c],
+    // A moving container's skin stands for every pose it may take (`moved_candidates`).
+    let margin = DVec3::splat(sag(physics) + ROUNDING_FLOOR_M);
+    for (_, (skin_lo, skin_hi)) in flight.skins.each() {
+        let meets =
+            !((grid_hi + margin).cmplt(skin_lo).any() || (grid_lo - margin).cmpgt(skin_hi).any());
+        if due > clock.step && meets {
+            due = due.min(step_entering_box(
                 &path,
                 t,
+                (skin_lo, skin_hi),
                 clock,
                 physics,
                 due,
-                Reach::Regions,
             ));
+        }
+    }
+    // Nothing comes before the step it is due in already.
+    if due > clock.step {
+        let skins = &flight.skins;
+        grid.for_each_near(grid_lo, grid_hi, |c| {
+            if !skins.has_skin(c) {
+                due = due.min(step_reaching(
+                    &containers[c],
+                    &hulls[c],
+                    &path,
+                    t,
+                    clock,
+                    physics,
+                    due,
+                ));
+            }
         });
     }
     flight.due.set(i, due);
@@ -260,17 +309,18 @@ pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepR
     report.particle_events_due += due;
 }
 
-/// For every container that moved in this step: the particles whose chord over the step meets
-/// its swept box join the step's list to test, and the others filed near it have their event
-/// brought forward to when they can enter its enclosing box at its new pose (then they are
-/// tested and scheduled against its regions, or it moved again and tests them anyway).
-/// Each of the others first has its filed box narrowed to what is left of its path; one whose
-/// remainder stays clear of the box around the container's vertices keeps its event, since
-/// nothing it can meet before then has changed (its filing ends no later).
+/// For every container that moved in this step: when its swept box leaves its skin (or it
+/// starts to move), a new skin is grown (`moved_candidates`) and the particles filed near it
+/// are looked at. Those whose chord over the step meets the swept box join the step's list to
+/// test; the others have their event brought forward to when they can enter the skin. Each of
+/// the others first has its filed box narrowed to what is left of its path; one whose
+/// remainder stays clear of the skin keeps its event, since nothing it can meet before then
+/// has changed (its filing ends no later). While the swept box stays inside the skin, nothing
+/// is looked at: every particle's event already comes no later than its path's entry into the
+/// skin (`schedule` keeps it so), and a chord that meets the swept box is inside the skin.
 pub(crate) fn take_near_moved(
     flight: &mut Flight,
     containers: &[Container],
-    hulls: &[Hull],
     grid: &Grid,
     report: &mut StepReport,
     physics: &Physics,
@@ -278,13 +328,20 @@ pub(crate) fn take_near_moved(
 ) {
     let gravity = physics.gravity;
     let next = clock.next(physics.dt);
+    flight.skins.size_for(containers.len());
     for (c, container) in containers.iter().enumerate() {
         if !container.moved() {
+            flight.skins.rest(c);
             continue;
         }
         let (box_lo, box_hi) = grid.box_of(c);
-        let near = hulls[c].world_box(&container.pose);
-        flight.collect_near(box_lo, box_hi);
+        let radius = container.derived.sphere.radius;
+        let Skin::Renewed(skin) = flight.skins.follow(c, (box_lo, box_hi), radius) else {
+            continue;
+        };
+        // Those filed within the chord's sag of the skin can come that close to it.
+        let margin = DVec3::splat(sag(physics) + ROUNDING_FLOOR_M);
+        flight.collect_near(skin.0 - margin, skin.1 + margin);
         for k in 0..flight.candidates.len() {
             let i = flight.candidates[k] as usize;
             if flight.is_touched(i, clock.step) {
@@ -301,31 +358,22 @@ pub(crate) fn take_near_moved(
                 continue;
             }
             // What is left of its filed path (this step's chord on): once that misses the
-            // container's box at its new pose, nothing can change before the particle is due,
-            // and once it misses the swept boxes to come, the particle is not found again.
+            // skin, nothing can change before the particle is due, and once it misses the
+            // skins to come, the particle is not found again.
             let until = flight.tracks.filed_until(i);
             let (now_path, now) = path_of(flight, i, clock.start, gravity);
             if until.is_finite() && until > now {
                 let (lo, hi) = path_box(&now_path, until - now);
                 flight.tracks.narrow(i, lo, hi);
-                if misses_container(near, (lo, hi), physics) {
+                if misses_container(skin, (lo, hi), physics) {
                     continue;
                 }
             }
             let (path, t) = path_of(flight, i, next.start, gravity);
             let due = flight.due.due(i).unwrap_or(NEVER);
-            let reach = step_reaching(
-                container,
-                &hulls[c],
-                &path,
-                t,
-                next,
-                physics,
-                due,
-                Reach::EnclosingBox,
-            );
-            if reach < due {
-                flight.due.set(i, reach);
+            let enters = step_entering_box(&path, t, skin, next, physics, due);
+            if enters < due {
+                flight.due.set(i, enters);
             }
         }
     }

@@ -378,8 +378,9 @@ fn carried(step: u64) -> Pose {
 }
 
 /// `StepReport` counts the particles a step touches: each step, exactly the events due plus
-/// the particles near a container that moved; far fewer than are in flight; none near a
-/// move in a step in which nothing moved. The direct check touches every particle, and
+/// the particles near a container that moved (found when its skin is renewed; the others
+/// near it are due); far fewer than are in flight; none near a move in a step in which
+/// nothing moved. The direct check touches every particle, and
 /// both end with the same ledger.
 #[test]
 fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
@@ -387,6 +388,7 @@ fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
     let mut direct = busy_scene();
     direct.set_particle_check(ParticleCheck::EveryParticle);
     let (mut touched, mut in_flight, mut near_in_motion) = (0u64, 0u64, 0u64);
+    let mut caught_in_motion = 0;
     for step in 0..3_600 {
         let before = world.report();
         let (direct_before, flying_before) = (direct.report(), direct.particles().len() as u64);
@@ -411,6 +413,13 @@ fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
             );
         }
         near_in_motion += d(|r| r.particles_near_moved);
+        if moves {
+            caught_in_motion += world
+                .events()
+                .iter()
+                .filter(|e| matches!(e, ParticleEvent::Captured { container: 1, .. }))
+                .count();
+        }
         if step >= 1_200 {
             touched += d(|r| r.particles_touched);
             in_flight += world.particles().len() as u64;
@@ -420,9 +429,15 @@ fn a_step_touches_the_events_due_and_the_particles_near_moved_containers() {
         assert!(direct_touched >= flying_before, "step {step}");
     }
     assert_eq!(world.ledger(), direct.ledger());
+    // Near a moving container most particles are tested because its skin made them due;
+    // those found when a skin is renewed count as near it.
     assert!(
-        near_in_motion > 200,
-        "the carried cup met the stream: {near_in_motion}"
+        near_in_motion > 50,
+        "renewed skins found the stream: {near_in_motion}"
+    );
+    assert!(
+        caught_in_motion > 200,
+        "the carried cup caught the stream while moving: {caught_in_motion}"
     );
     assert!(
         touched * 20 < in_flight,
