@@ -239,17 +239,40 @@ fn state(world: &World) -> State {
 fn run_both(seed: u64, steps: u64) -> (StepReport, StepReport) {
     let mut dice = Dice(seed);
     let scene = random_scene(&mut dice);
-    let mut events_world = World::new(&scene).expect("random scenes are valid");
-    let mut direct = World::new(&scene).expect("random scenes are valid");
+    let bound = (dice.unit() < 0.3).then(|| 20 + dice.below(400));
+    let mut drive = None;
+    compare(
+        &format!("seed {seed}"),
+        &scene,
+        bound,
+        steps,
+        |step, world| {
+            drive
+                .get_or_insert_with(|| Drive::new(world))
+                .poses(step, world, &mut dice)
+        },
+    )
+}
+
+/// Runs `scene` under both checks side by side, each step's poses from `poses`, with the
+/// bound on particles `bound`; checks that they agree event for event and bit for bit, and
+/// returns both reports.
+fn compare(
+    name: &str,
+    scene: &Scene,
+    bound: Option<usize>,
+    steps: u64,
+    mut poses: impl FnMut(u64, &World) -> Vec<(usize, Pose)>,
+) -> (StepReport, StepReport) {
+    let mut events_world = World::new(scene).expect("random scenes are valid");
+    let mut direct = World::new(scene).expect("random scenes are valid");
     direct.set_particle_check(ParticleCheck::EveryParticle);
-    if dice.unit() < 0.3 {
-        let bound = 20 + dice.below(400);
+    if let Some(bound) = bound {
         events_world.set_max_particles(bound);
         direct.set_max_particles(bound);
     }
-    let mut drive = Drive::new(&events_world);
     for step in 0..steps {
-        for (c, pose) in drive.poses(step, &events_world, &mut dice) {
+        for (c, pose) in poses(step, &events_world) {
             events_world.set_pose(c, pose).expect("movable");
             direct.set_pose(c, pose).expect("movable");
         }
@@ -258,15 +281,121 @@ fn run_both(seed: u64, steps: u64) -> (StepReport, StepReport) {
         assert_eq!(
             events(&events_world),
             events(&direct),
-            "seed {seed}: step {step}'s events differ"
+            "{name}: step {step}'s events differ"
         );
         assert_eq!(
             state(&events_world),
             state(&direct),
-            "seed {seed}: the worlds differ after step {step}"
+            "{name}: the worlds differ after step {step}"
         );
     }
     (events_world.report(), direct.report())
+}
+
+/// A slanted stream and, carried back and forth through it along a line below the tap, a
+/// container that turns as it goes, stops now and then and rests at each end; the stream's
+/// paths are filed across the container's columns, so the moving container meets filed paths
+/// on every pass, at speeds from a crawl (a skin kept for many steps) to a dash (renewed every
+/// step), and each time it sets off again it meets paths scheduled against it at rest.
+struct Carried {
+    from: Pose,
+    to: Pose,
+    /// Steps of one pass and of the rest after it.
+    pass: u64,
+    rest: u64,
+    /// Every `period` steps it stops for `pause` steps.
+    period: u64,
+    pause: u64,
+}
+
+impl Carried {
+    fn pose(&self, step: u64) -> Pose {
+        let moving = (step / self.period) * (self.period - self.pause)
+            + (step % self.period).saturating_sub(self.pause);
+        let cycle = 2 * (self.pass + self.rest);
+        let phase = moving % cycle;
+        let leg = phase % (self.pass + self.rest);
+        let s = (leg.min(self.pass) as f64 / self.pass as f64).min(1.0);
+        let s = if phase < self.pass + self.rest {
+            s
+        } else {
+            1.0 - s
+        };
+        Pose::new(
+            self.from.position.lerp(self.to.position, s),
+            self.from.orientation.slerp(self.to.orientation, s),
+        )
+    }
+}
+
+fn carried_scene(dice: &mut Dice) -> (Scene, Carried) {
+    let (shape, capacity) = shape(dice);
+    let tap_y = dice.range(0.7, 1.2);
+    let y = tap_y - dice.range(0.25, 0.6);
+    // From a crawl to a dash, one pass in 40 to 300 steps (1 kHz), across the stream.
+    let speed = 0.05 * 40f64.powf(dice.unit());
+    let pass = 40 + dice.below(260) as u64;
+    let half = 0.5 * speed * pass as f64 * 1e-3;
+    let (z0, z1) = (dice.range(-0.04, 0.04), dice.range(-0.04, 0.04));
+    let tilt = |dice: &mut Dice| {
+        DQuat::from_euler(
+            glam::EulerRot::XYZ,
+            dice.range(-0.6, 0.6),
+            dice.range(-3.0, 3.0),
+            dice.range(-0.6, 0.6),
+        )
+    };
+    let from = Pose::new(DVec3::new(-half, y, z0), tilt(dice));
+    let to = Pose::new(
+        DVec3::new(half, y + dice.range(-0.05, 0.05), z1),
+        tilt(dice),
+    );
+    let rest = dice.below(60) as u64;
+    let period = 5 + dice.below(60) as u64;
+    let pause = if dice.unit() < 0.5 {
+        dice.below(period as usize / 2) as u64
+    } else {
+        0
+    };
+    let container = ContainerSpec {
+        id: "carried".into(),
+        movable: true,
+        shape,
+        pose: from,
+        volume_ml: capacity * dice.range(0.0, 0.6),
+        gas_tight_walls: false,
+    };
+    // Thrown sideways so that it falls through the container's line near its middle.
+    let fall = (2.0 * (tap_y - y) / 9.81).sqrt();
+    let velocity = DVec3::new(dice.range(-0.8, 0.8), 0.0, dice.range(-0.8, 0.8));
+    // Into the mouth, onto the rim or beside a wall.
+    let aim = DVec3::new(dice.range(-0.06, 0.06), tap_y, dice.range(-0.06, 0.06));
+    let tap = SourceSpec {
+        id: "tap".into(),
+        position: aim - velocity * fall,
+        velocity,
+        rate_ml_per_s: dice.range(200.0, 800.0),
+        on: true,
+        species: 0,
+    };
+    let scene = Scene {
+        containers: vec![container],
+        sources: vec![tap],
+        outflow: OutflowLaw::Instant,
+        jitter: dice.range(0.0, 0.05),
+        ..Scene::default()
+    };
+    (
+        scene,
+        Carried {
+            from,
+            to,
+            pass,
+            rest,
+            period,
+            pause,
+        },
+    )
 }
 
 proptest! {
@@ -276,6 +405,22 @@ proptest! {
     fn the_event_driven_world_matches_the_direct_check_event_for_event(seed in any::<u64>()) {
         let (events, direct) = run_both(seed, 700);
         prop_assert!(events.particles_touched <= direct.particles_touched);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// A container carried through a stream, slowly or fast: the particles it may meet are
+    /// tested in the very steps the direct check finds them, skin kept or renewed.
+    #[test]
+    fn a_container_carried_through_a_stream_matches_the_direct_check(seed in any::<u64>()) {
+        let mut dice = Dice(seed);
+        let (scene, carried) = carried_scene(&mut dice);
+        let (events, _) = compare(&format!("carried, seed {seed}"), &scene, None, 800, |step, _| {
+            vec![(0, carried.pose(step))]
+        });
+        prop_assert!(events.particles_touched > 0);
     }
 }
 
