@@ -194,14 +194,18 @@ pub(crate) fn advance_particles(
             Fate::Landed => spilled += 1,
             // Beside a moving container it is tested again next step, as it would be if the
             // container moves on; finding its event against containers could only say so.
-            Fate::Flying { near_moving } => scheduling::schedule(
-                flight,
-                i,
-                (containers, hulls, grid),
-                physics,
-                next,
-                near_moving,
-            ),
+            Fate::Flying { near_moving } => {
+                if !scheduling::due_again_beside_moving(flight, i, physics, next, near_moving) {
+                    scheduling::schedule(
+                        flight,
+                        i,
+                        (containers, hulls, grid),
+                        physics,
+                        next,
+                        near_moving,
+                    );
+                }
+            }
         }
     }
     spilled

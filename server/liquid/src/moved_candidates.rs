@@ -90,6 +90,13 @@ impl Skins {
         self.boxes.get(c).is_some_and(Option::is_some)
     }
 
+    /// Whether `p` is inside a skin grown by `margin`.
+    pub(crate) fn hold(&self, p: DVec3, margin: f64) -> bool {
+        self.each().any(|(_, (lo, hi))| {
+            (p + DVec3::splat(margin)).cmpge(lo).all() && (p - DVec3::splat(margin)).cmple(hi).all()
+        })
+    }
+
     /// The skins, by container.
     pub(crate) fn each(&self) -> impl Iterator<Item = (usize, (DVec3, DVec3))> + '_ {
         self.active.iter().filter_map(|&c| {
@@ -133,6 +140,9 @@ mod tests {
         }
         assert!((25..=32).contains(&kept), "kept {kept} steps");
         assert_eq!(skins.each().map(|(c, _)| c).collect::<Vec<_>>(), vec![1]);
+        let inside = DVec3::splat(at);
+        assert!(skins.hold(inside, 0.0));
+        assert!(!skins.hold(inside + DVec3::X, 0.1) && skins.hold(inside + DVec3::X, 1.0));
         skins.rest(1);
         assert!(!skins.has_skin(1));
         assert_eq!(skins.each().count(), 0);

@@ -269,6 +269,32 @@ pub(crate) fn schedule(
     flight.tracks.file(i, (lo, hi), until);
 }
 
+/// For particle `i`, tested in this step and still on the parabola it was filed for, that
+/// will be due in the `next` step anyway (`near_moving`: its chord met a container that moved,
+/// or its path is inside a skin): makes it due then, keeping its filing while that holds, and
+/// returns true; false when it must be scheduled (`schedule`).
+pub(crate) fn due_again_beside_moving(
+    flight: &mut Flight,
+    i: usize,
+    physics: &Physics,
+    next: StepClock,
+    near_moving: bool,
+) -> bool {
+    // Restarted in this step (deflected): filed anew.
+    if flight.particles.t0[i] >= next.start || flight.tracks.filed_until(i) <= next.end {
+        return false;
+    }
+    if !near_moving {
+        let p = flight.particles.position_at(i, next.start, physics.gravity);
+        let margin = sag(physics) + ROUNDING_FLOOR_M + ROUNDING * p.abs().max_element();
+        if !flight.skins.hold(p, margin) {
+            return false;
+        }
+    }
+    flight.due.set(i, next.step);
+    true
+}
+
 /// Whether the box `lo..hi` stays farther from `near`, the box around a container's vertices
 /// at its pose, than the chord's sag and rounding: then no chord within it can meet the
 /// container while it stays there.
