@@ -37,6 +37,12 @@ const WALL_CLEARANCE_PER_RADIUS: f64 = 1.0 / 128.0;
 /// the film sets, not the face's size (a larger base takes longer to clear, as it would).
 const RUN_OFF_SPEED_M_PER_S: f64 = 0.1;
 
+/// Face planes and transformed points agree with the vertices to about 1e-15 of the
+/// coordinates; a path must be beyond the regions' box by this fraction of them, and by the
+/// floor, to be taken as missing every region.
+const BOX_ROUNDING: f64 = 1e-12;
+const BOX_ROUNDING_FLOOR_M: f64 = 1e-9;
+
 fn sphere_box(sphere: Sphere) -> (DVec3, DVec3) {
     (
         sphere.center - DVec3::splat(sphere.radius),
@@ -83,7 +89,7 @@ pub(crate) fn fill_grid(containers: &[Container], grid: &mut Grid) {
 /// The mouth of container `closed_mouth` (`NO_ORIGIN` for none) does not capture it.
 /// `near_moving` is set when one of the containers near the path moved in this step.
 fn first_hit(
-    containers: &[Container],
+    (containers, hulls): (&[Container], &[Hull]),
     grid: &mut Grid,
     (tests, near_moving): (&mut u64, &mut bool),
     (a, b): (DVec3, DVec3),
@@ -97,6 +103,10 @@ fn first_hit(
         *near_moving |= container.moved();
         let a_local = container.pose_before.to_local(a);
         let b_local = container.pose.to_local(b);
+        // A path beside the box around the regions enters none and ends in none.
+        if misses_box((a_local, b_local), hulls[c].local_box()) {
+            return;
+        }
         // Each region is convex: the path's first entry into the container is the first
         // entry into a region through an outer face. Entries through connection faces (from
         // a neighbouring region, i.e. already inside) are interior and ignored (section 4).
@@ -144,6 +154,19 @@ fn first_hit(
     best.map(|(_, hit)| hit)
 }
 
+/// Whether the segment `a → b` lies beyond one face of the box `lo..hi` by more than the
+/// rounding of the regions' face planes within it.
+fn misses_box((a, b): (DVec3, DVec3), (lo, hi): (DVec3, DVec3)) -> bool {
+    let size = a
+        .abs()
+        .max(b.abs())
+        .max(lo.abs())
+        .max(hi.abs())
+        .max_element();
+    let margin = DVec3::splat(BOX_ROUNDING_FLOOR_M + BOX_ROUNDING * size);
+    (a.min(b) - margin).cmpgt(hi).any() || (a.max(b) + margin).cmplt(lo).any()
+}
+
 /// The parts of the world a step's particle tests read.
 pub(crate) struct Scene<'a> {
     pub hulls: &'a [Hull],
@@ -189,7 +212,7 @@ pub(crate) fn advance_particles(
     let mut spilled = 0;
     for k in 0..flight.touched.len() {
         let i = flight.touched[k] as usize;
-        match advance_one(containers, flight, grid, report, physics, i, clock) {
+        match advance_one(containers, flight, grid, report, (hulls, physics), i, clock) {
             Fate::Gone => {}
             Fate::Landed => spilled += 1,
             // Beside a moving container it is tested again next step, as it would be if the
@@ -226,7 +249,7 @@ fn advance_one(
     flight: &mut Flight,
     grid: &mut Grid,
     report: &mut StepReport,
-    physics: &Physics,
+    (hulls, physics): (&[Hull], &Physics),
     i: usize,
     StepClock { start, end, .. }: StepClock,
 ) -> Fate {
@@ -245,7 +268,7 @@ fn advance_one(
     };
     let mut near_moving = false;
     let tests = (&mut report.narrow_phase_tests, &mut near_moving);
-    match first_hit(containers, grid, tests, (a, b), closed_mouth) {
+    match first_hit((containers, hulls), grid, tests, (a, b), closed_mouth) {
         Some(Hit::Mouth { container }) => {
             let into = &mut containers[container];
             let composition = flight.mixes.get(flight.particles.mix[i]);
