@@ -90,6 +90,11 @@ impl Skins {
         self.boxes.get(c).is_some_and(Option::is_some)
     }
 
+    /// Whether any container has a skin.
+    pub(crate) fn any(&self) -> bool {
+        !self.active.is_empty()
+    }
+
     /// Whether `p` is inside a skin grown by `margin`.
     pub(crate) fn hold(&self, p: DVec3, margin: f64) -> bool {
         self.each().any(|(_, (lo, hi))| {
@@ -125,7 +130,7 @@ mod tests {
         };
         let margin = skin.1.x - (radius + 1e-4);
         assert!((margin - SKIN_STEPS * 2e-4).abs() < 1e-12, "{margin}");
-        assert!(skins.has_skin(1) && !skins.has_skin(0));
+        assert!(skins.any() && skins.has_skin(1) && !skins.has_skin(0));
         let mut kept = 0;
         let mut at = 0.0;
         loop {
@@ -145,7 +150,7 @@ mod tests {
         assert!(!skins.hold(inside + DVec3::X, 0.1) && skins.hold(inside + DVec3::X, 1.0));
         skins.rest(1);
         assert!(!skins.has_skin(1));
-        assert_eq!(skins.each().count(), 0);
+        assert!(!skins.any() && skins.each().next().is_none());
     }
 
     #[test]

@@ -173,6 +173,34 @@ fn step_reaching(
     first
 }
 
+/// The first step, from `clock`'s, in which `path` (from world time `t`) can enter a skin
+/// that the ground-plane box `lo..hi` meets, or any step from `bound` on when it cannot
+/// before `bound`.
+fn step_entering_skins(
+    flight: &Flight,
+    (path, t): (&Parabola, f64),
+    (lo, hi): (DVec3, DVec3),
+    physics: &Physics,
+    (clock, bound): (StepClock, u64),
+) -> u64 {
+    let margin = DVec3::splat(sag(physics) + ROUNDING_FLOOR_M);
+    let mut first = bound;
+    for (_, (skin_lo, skin_hi)) in flight.skins.each() {
+        let meets = !((hi + margin).cmplt(skin_lo).any() || (lo - margin).cmpgt(skin_hi).any());
+        if first > clock.step && meets {
+            first = first.min(step_entering_box(
+                path,
+                t,
+                (skin_lo, skin_hi),
+                clock,
+                physics,
+                first,
+            ));
+        }
+    }
+    first
+}
+
 /// Finds particle `i`'s next event from the step `clock` on and files its coming path; with
 /// `at_once`, makes it due in `clock`'s step without looking for containers (still filed). The
 /// containers' boxes must be in `grid` for this step.
@@ -228,20 +256,14 @@ pub(crate) fn schedule(
     }
     let (grid_lo, grid_hi) = (lo.with_y(f64::NEG_INFINITY), hi.with_y(f64::INFINITY));
     // A moving container's skin stands for every pose it may take (`moved_candidates`).
-    let margin = DVec3::splat(sag(physics) + ROUNDING_FLOOR_M);
-    for (_, (skin_lo, skin_hi)) in flight.skins.each() {
-        let meets =
-            !((grid_hi + margin).cmplt(skin_lo).any() || (grid_lo - margin).cmpgt(skin_hi).any());
-        if due > clock.step && meets {
-            due = due.min(step_entering_box(
-                &path,
-                t,
-                (skin_lo, skin_hi),
-                clock,
-                physics,
-                due,
-            ));
-        }
+    if flight.skins.any() {
+        due = due.min(step_entering_skins(
+            flight,
+            (&path, t),
+            (grid_lo, grid_hi),
+            physics,
+            (clock, due),
+        ));
     }
     // Nothing comes before the step it is due in already.
     if due > clock.step {
@@ -280,6 +302,9 @@ pub(crate) fn due_again_beside_moving(
     next: StepClock,
     near_moving: bool,
 ) -> bool {
+    if !(near_moving || flight.skins.any()) {
+        return false;
+    }
     // Restarted in this step (deflected): filed anew.
     if flight.particles.t0[i] >= next.start || flight.tracks.filed_until(i) <= next.end {
         return false;
