@@ -320,10 +320,10 @@ pub(crate) fn due_again_beside_moving(
     true
 }
 
-/// Whether the box `lo..hi` stays farther from `near`, the box around a container's vertices
-/// at its pose, than the chord's sag and rounding: then no chord within it can meet the
-/// container while it stays there.
-fn misses_container(
+/// Whether the box `lo..hi` stays farther from `near`, a moving container's skin, than the
+/// chord's sag and rounding: then no chord within it can meet the container while the
+/// container stays inside its skin.
+fn misses_skin(
     (near_lo, near_hi): (DVec3, DVec3),
     (lo, hi): (DVec3, DVec3),
     physics: &Physics,
@@ -416,7 +416,7 @@ pub(crate) fn take_near_moved(
             if until.is_finite() && until > now {
                 let (lo, hi) = path_box(&now_path, until - now);
                 flight.tracks.narrow(i, lo, hi);
-                if misses_container(skin, (lo, hi), physics) {
+                if misses_skin(skin, (lo, hi), physics) {
                     continue;
                 }
             }
