@@ -2,12 +2,11 @@
 //! a particle's parabola can first be inside one (`scheduling`). Coplanar faces (a wall quad's
 //! two triangles, the mouth's fan) give one plane. Dropping a plane only enlarges the region,
 //! so the near-duplicates dropped here can only make an event earlier. Also the box around
-//! every region's vertices, which bounds the container more tightly than its sphere does.
+//! every region's vertices (local frame), which a path must meet to enter a region (`capture`).
 //! Built once per scene.
 
 use crate::geometry::RegionTree;
-use crate::pose::Pose;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
 /// Planes whose normals and offsets agree this closely (offsets relative to the cavity's size)
 /// are one plane.
@@ -19,9 +18,8 @@ pub(crate) struct Hull {
     planes: Vec<(DVec3, f64)>,
     /// `planes[ranges[r].0 .. ranges[r].1]` bound region r.
     ranges: Vec<(u32, u32)>,
-    /// Centre and half extents of the box around all regions' vertices (local frame).
-    centre: DVec3,
-    half: DVec3,
+    /// The box around all regions' vertices (local frame).
+    local_box: (DVec3, DVec3),
 }
 
 impl Hull {
@@ -54,18 +52,13 @@ impl Hull {
         Hull {
             planes,
             ranges,
-            centre: 0.5 * (lo + hi),
-            half: 0.5 * (hi - lo),
+            local_box: (lo, hi),
         }
     }
 
-    /// A world box holding the container's vertices at `pose`, up to rounding (the local
-    /// box turned: its centre moved, its half extents through the rotation's absolute values).
-    pub(crate) fn world_box(&self, pose: &Pose) -> (DVec3, DVec3) {
-        let turn = DMat3::from_quat(pose.orientation);
-        let abs = DMat3::from_cols(turn.x_axis.abs(), turn.y_axis.abs(), turn.z_axis.abs());
-        let (centre, half) = (pose.to_world(self.centre), abs * self.half);
-        (centre - half, centre + half)
+    /// The box around all regions' vertices, in the container's frame.
+    pub(crate) fn local_box(&self) -> (DVec3, DVec3) {
+        self.local_box
     }
 
     pub(crate) fn regions(&self) -> usize {
