@@ -143,7 +143,14 @@ async fn record_session(recording: &std::path::Path) {
 
     let scene = server.get("/api/scenes/pour").await;
     assert_eq!(scene.status, 200, "{}", scene.body);
-    let r = server.send("PUT", "/api/scene", Some(&scene.body)).await;
+    // A tap over the glass, so that the world the digest is taken of holds emitted particles
+    // (their jitter), not only poured ones.
+    let mut scene: Value = serde_json::from_str(&scene.body).unwrap();
+    scene["sources"] = json!([{"id": "drip", "position": [-0.05, 0.3, 0.0],
+        "velocity": [0.0, -0.3, 0.0], "rate_ml_per_s": 30.0, "on": true}]);
+    let r = server
+        .send("PUT", "/api/scene", Some(&scene.to_string()))
+        .await;
     assert_eq!(r.status, 200, "{}", r.body);
     send_ok(
         &server,

@@ -28,7 +28,7 @@ use crate::scene_json::SceneJson;
 /// The version of the model's behaviour, written in every recording's `start` line. Bump it
 /// when the world's behaviour changes for the same inputs; regenerate tests/fixtures with
 /// `POURLAB_REGENERATE_FIXTURE=1` and say why, in a new line of `MODEL_CHANGES`.
-pub const MODEL_VERSION: u32 = 4;
+pub const MODEL_VERSION: u32 = 5;
 
 /// What each model version changed, oldest first: a replay of another version prints the
 /// changes between the two.
@@ -62,6 +62,12 @@ pub const MODEL_CHANGES: &[(u32, &str)] = &[
          mouth pours only as bubbles the size of its opening enter; liquid has species that mix \
          by volume; /api/state adds surface_normal, contents, species ledgers and \
          report.bubbles",
+    ),
+    (
+        5,
+        "a source's emission jitter draws its normals by the ziggurat instead of Box-Muller \
+         (issue 13): the same normal distribution, another random stream, so a tap's particles \
+         fall on other paths",
     ),
 ];
 
