@@ -56,17 +56,13 @@ impl Container {
     }
 
     /// The cavity's lowest world height and point along gravity (`up_local`): kept when only
-    /// the surface swung; while it swings, from a scan of the vertices, since the exact kernel
-    /// keeps one direction and the normal orients it.
+    /// the surface swung; else from the vertices' runs, which leave the exact kernel along
+    /// the normal that orients the liquid.
     pub(crate) fn lowest_along_gravity(&self, up_local: DVec3) -> (f64, DVec3) {
         if !self.moved() {
             return (self.derived.bottom_y, self.derived.lowest_world);
         }
-        let lowest_local = if !self.any_region_swung() {
-            self.regions.lowest_vertex(up_local)
-        } else {
-            slosh::lowest_vertex(&self.regions, up_local)
-        };
+        let lowest_local = self.regions.lowest_vertex(up_local);
         (
             self.pose.position.y + up_local.dot(lowest_local),
             self.pose.to_world(lowest_local),

@@ -38,11 +38,6 @@ impl Container {
         origin_y + (y - origin_y) / n.y
     }
 
-    /// Whether some region's surface is swung away from level.
-    pub(crate) fn any_region_swung(&self) -> bool {
-        self.slosh.normal() != DVec3::Y || self.group_slosh.iter().any(|s| s.normal() != DVec3::Y)
-    }
-
     /// Each region's liquid up at the current pose: its group's normal in the local frame,
     /// exactly `up_local` at rest; `liquid_up` (the container's) for all without groups that
     /// swing apart.

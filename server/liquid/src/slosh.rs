@@ -5,7 +5,6 @@
 //! the container's velocity and surface, and must not touch its liquid, its pose or its rules
 //! (the container turns the normal into F, V_m and the level).
 
-use crate::geometry::RegionTree;
 use glam::{DQuat, DVec2, DVec3};
 
 /// The damping ratio ζ of the swing when a scene gives none: the first mode of water in a
@@ -218,18 +217,6 @@ pub(crate) fn surface_shape(
     (
         (hi - lo).max(DVec2::ZERO),
         0.5 * twice_area.abs() * seen_from_above,
-    )
-}
-
-/// The cavity's lowest vertex along `up` by a scan of its vertices: what a swinging
-/// container finds along gravity without turning the exact kernel away from its surface's
-/// normal (which would cost a pass over the mesh each way, each step).
-pub(crate) fn lowest_vertex(regions: &RegionTree, up: DVec3) -> DVec3 {
-    let mut vertices = regions.regions().iter().flat_map(|r| r.cavity.vertices());
-    let first = vertices.next().copied().unwrap_or(DVec3::ZERO);
-    vertices.fold(
-        first,
-        |low, &v| if up.dot(v) < up.dot(low) { v } else { low },
     )
 }
 

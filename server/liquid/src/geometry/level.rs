@@ -48,21 +48,22 @@ impl Cavity {
     /// lowest point of a planar polygon is always on its boundary); among vertices within
     /// `1e-12 · r` of the lowest, the one with the lowest vertex index.
     pub fn outflow_point(&self, up: DVec3) -> DVec3 {
-        let heights = self
-            .mouth
-            .boundary_indices
-            .iter()
-            .map(|&i| (i, up.dot(self.vertices[i as usize])));
-        let lowest = heights.clone().fold(f64::INFINITY, |m, (_, h)| m.min(h));
+        if !up.is_finite() {
+            return self.mouth.boundary[0];
+        }
+        // Only the runs of the loop reaching down to the tie are read.
+        let boundary = &self.mouth.boundary;
+        let (_, lowest) = self.mouth_runs.lowest(boundary, up);
         if !lowest.is_finite() {
             return self.mouth.boundary[0];
         }
         let tie = lowest + OUTFLOW_TIE * self.scale;
-        let index = heights
-            .filter(|&(_, h)| h <= tie)
-            .map(|(i, _)| i)
-            .min()
-            .unwrap_or(self.mouth.boundary_indices[0]);
+        let mut index = u32::MAX;
+        self.mouth_runs.visit_below(boundary, up, tie, |k, h| {
+            if h <= tie {
+                index = index.min(self.mouth.boundary_indices[k]);
+            }
+        });
         self.vertices[index as usize]
     }
 

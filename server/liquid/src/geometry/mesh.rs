@@ -38,8 +38,10 @@ pub struct Cavity {
     pub(super) planes: Vec<Plane>,
     /// Each face's outward normal times its area, for the exact kernel.
     pub(super) area_vectors: Vec<DVec3>,
-    /// The vertices in runs, for convexity checks.
+    /// The vertices in runs, for convexity checks and the lowest vertex.
     pub(super) runs: VertexRuns,
+    /// The mouth's boundary loop in runs, for the outflow point.
+    pub(super) mouth_runs: VertexRuns,
     pub(super) facets: Vec<Facet>,
     pub(super) facet_faces: Vec<u32>,
     pub(super) volume: f64,
@@ -108,6 +110,7 @@ impl Cavity {
             check_convex(&vertices, &runs, &planes, &facets, &facet_faces, size)?;
         }
         let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
+        let mouth_runs = VertexRuns::new(&mouth.boundary);
         let area_vectors = triangles
             .iter()
             .map(|tri| {
@@ -122,6 +125,7 @@ impl Cavity {
             planes,
             area_vectors,
             runs,
+            mouth_runs,
             facets,
             facet_faces,
             volume,
@@ -172,9 +176,14 @@ impl Cavity {
         (extent.lo, extent.hi)
     }
 
-    /// The lowest vertex along `up` (the first of those tied).
+    /// The lowest vertex along `up` (the first of those tied; the first vertex for a
+    /// non-finite `up`), as [`Cavity::extent`] finds it, but skipping the runs of vertices
+    /// wholly above the lowest: it neither needs nor turns the exact kernel's orientation.
     pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
-        self.lowest_and_range(up).lowest
+        if !up.is_finite() {
+            return self.vertices[0];
+        }
+        self.vertices[self.runs.lowest(&self.vertices, up).0]
     }
 
     /// [`Cavity::extent`], from the exact kernel's orientation when `up` is finite (which it

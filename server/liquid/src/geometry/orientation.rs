@@ -28,25 +28,42 @@ pub(super) struct Extent {
     pub lowest: DVec3,
 }
 
-/// One sloped face along one up direction, heights relative to the cavity's lowest vertex.
+/// One sloped face along one up direction, heights relative to the cavity's lowest vertex:
+/// 40 bytes, so that a streaming pass over 20,000 faces reads little more than the faces'
+/// heights. The coefficients of `φ` ([`coefficients`]) are found only for the faces a level
+/// cuts, where a pass needs them, not for every face of every orientation.
 #[derive(Clone, Copy, Debug, Default)]
 struct Span {
     y0: f64,
     y1: f64,
     y2: f64,
-    /// `1 / ((y1 − y0)(y2 − y0))` and `1 / ((y2 − y1)(y2 − y0))`; 0 where that part is empty
-    /// (never read there).
-    k_low: f64,
-    k_high: f64,
-    /// `φ` at `y1`, `(y1 − y0) / (y2 − y0)`: above `y1`, `φ` is this plus
-    /// `(h − y1)(2 (y2 − y1) − (h − y1)) · k_high`, a sum of non-negative terms that keeps a
-    /// small `φ` precise where `1 − (y2 − h)² · k_high` would cancel.
-    at_middle: f64,
     /// Area vector · up.
     u: f64,
     /// Area vector · (the face's lowest vertex − the cavity's lowest vertex): exactly 0 for a
     /// face through the lowest vertex, so small volumes keep their relative precision.
     w: f64,
+}
+
+/// `φ`'s coefficients for a face of sorted heights `y0 ≤ y1 ≤ y2` (`y0 < y2`):
+/// `k_low = 1 / ((y1 − y0)(y2 − y0))` and `k_high = 1 / ((y2 − y1)(y2 − y0))` (0 where that
+/// part is empty, never read there), and `φ` at `y1`, `at_middle = (y1 − y0) / (y2 − y0)`:
+/// above `y1`, `φ` is this plus `(h − y1)(2 (y2 − y1) − (h − y1)) · k_high`, a sum of
+/// non-negative terms that keeps a small `φ` precise where `1 − (y2 − h)² · k_high` would
+/// cancel. One division for the three where it cannot overflow.
+#[inline]
+fn coefficients(s: &Span) -> (f64, f64, f64) {
+    let (low, high, width) = (s.y1 - s.y0, s.y2 - s.y1, s.y2 - s.y0);
+    let product = low * high * width;
+    if product >= f64::MIN_POSITIVE {
+        let r = 1.0 / product;
+        (high * r, low * r, low * low * high * r)
+    } else if high > 0.0 && low > 0.0 {
+        (1.0 / (low * width), 1.0 / (high * width), low / width)
+    } else if low > 0.0 {
+        (1.0 / (low * width), 0.0, 1.0)
+    } else {
+        (0.0, 1.0 / (high * width), 0.0)
+    }
 }
 
 /// A horizontal face: `φ` steps from 0 to 1 at its height.
@@ -130,33 +147,7 @@ impl Orientation {
                 self.flats.push(Flat { y: y0, u, w });
                 continue;
             }
-            // The coefficients wait for the pass below, which does only the divisions, so that
-            // they overlap instead of each stalling its face's work.
-            self.spans.push(Span {
-                y0,
-                y1,
-                y2,
-                k_low: 0.0,
-                k_high: 0.0,
-                at_middle: 0.0,
-                u,
-                w,
-            });
-        }
-        for s in &mut self.spans {
-            let (low, high, width) = (s.y1 - s.y0, s.y2 - s.y1, s.y2 - s.y0);
-            // One division for the three coefficients where it cannot overflow.
-            let product = low * high * width;
-            (s.k_low, s.k_high, s.at_middle) = if product >= f64::MIN_POSITIVE {
-                let r = 1.0 / product;
-                (high * r, low * r, low * low * high * r)
-            } else if high > 0.0 && low > 0.0 {
-                (1.0 / (low * width), 1.0 / (high * width), low / width)
-            } else if low > 0.0 {
-                (1.0 / (low * width), 0.0, 1.0)
-            } else {
-                (0.0, 1.0 / (high * width), 0.0)
-            };
+            self.spans.push(Span { y0, y1, y2, u, w });
         }
     }
 
@@ -187,20 +178,22 @@ impl Orientation {
                 floor = max(floor, s.y2);
             } else if rise < s.y1 {
                 (floor, ceiling) = (max(floor, s.y0), min(ceiling, s.y1));
+                let (k_low, _, _) = coefficients(s);
                 let t = rise - s.y0;
-                let phi = t * t * s.k_low;
+                let phi = t * t * k_low;
                 sw += phi * s.w;
                 su += phi * s.u;
-                du += 2.0 * t * s.k_low * s.u;
-                ddu += 2.0 * s.k_low * s.u;
+                du += 2.0 * t * k_low * s.u;
+                ddu += 2.0 * k_low * s.u;
             } else {
                 (floor, ceiling) = (max(floor, s.y1), min(ceiling, s.y2));
+                let (_, k_high, at_middle) = coefficients(s);
                 let (t, width) = (rise - s.y1, s.y2 - s.y1);
-                let phi = s.at_middle + t * (2.0 * width - t) * s.k_high;
+                let phi = at_middle + t * (2.0 * width - t) * k_high;
                 sw += phi * s.w;
                 su += phi * s.u;
-                du += 2.0 * (width - t) * s.k_high * s.u;
-                ddu -= 2.0 * s.k_high * s.u;
+                du += 2.0 * (width - t) * k_high * s.u;
+                ddu -= 2.0 * k_high * s.u;
             }
         }
         let scale = self.inverse_length_squared;

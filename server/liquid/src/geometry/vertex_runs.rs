@@ -1,13 +1,21 @@
-//! A cavity's vertices in runs of consecutive indices, each with a sphere around it, so that
-//! "the first vertex beyond this plane" skips every run wholly behind the plane: convexity
+//! Points (a cavity's vertices, its mouth's loop) in runs of consecutive indices, each with a
+//! sphere around it, so that "the first vertex beyond this plane" and "the lowest point along
+//! this direction" skip every run wholly behind the plane or above the lowest found: convexity
 //! checks cost about vertices + planes × (runs + the vertices near each plane) on a mesh whose
 //! neighbouring indices lie near each other (every built-in shape), instead of vertices ×
-//! planes. Owns the runs only; what counts as convex is the callers'.
+//! planes, and a lowest point about runs + the points near it. The answers are those of a scan
+//! of every point in order, bit for bit. Owns the runs only; what counts as convex, lowest or
+//! tied is the callers'.
 
 use glam::DVec3;
 
 /// Vertices per run.
 const RUN: usize = 32;
+
+/// A run's lower bound along a direction is lowered by this fraction of the run's distance
+/// from the origin: far beyond the rounding of any height computed in it (a few ulps), so a
+/// run skipped for lying above a height holds no point whose computed height is not above it.
+const ROUNDING_SLACK: f64 = 1e-12;
 
 #[derive(Clone, Debug)]
 pub(super) struct VertexRuns {
@@ -26,6 +34,58 @@ impl VertexRuns {
             })
             .collect();
         VertexRuns { spheres }
+    }
+
+    /// A height along `up` at or below every computed height `up · p` of run `k`'s points.
+    fn run_floor(&self, k: usize, up: DVec3, reach: f64) -> f64 {
+        let (center, radius) = self.spheres[k];
+        up.dot(center) - reach * (radius + ROUNDING_SLACK * (center.length() + radius))
+    }
+
+    /// `visit(i, up · points[i])` for every point whose height along finite `up` is at most
+    /// `limit`, in index order; some points above `limit` are visited too (those of runs
+    /// that reach below it).
+    pub fn visit_below(
+        &self,
+        points: &[DVec3],
+        up: DVec3,
+        limit: f64,
+        mut visit: impl FnMut(usize, f64),
+    ) {
+        let reach = up.length() * 1.01;
+        for k in 0..self.spheres.len() {
+            if self.run_floor(k, up, reach) > limit {
+                continue;
+            }
+            let start = k * RUN;
+            let run = &points[start..(start + RUN).min(points.len())];
+            for (i, p) in run.iter().enumerate() {
+                visit(start + i, up.dot(*p));
+            }
+        }
+    }
+
+    /// The lowest height `up · p` over `points` (finite, not empty, `up` finite) and the first
+    /// point at it: a scan of every point in order, keeping the first strictly lower. The run
+    /// reaching lowest gives a first bound; only runs reaching below it are scanned.
+    pub fn lowest(&self, points: &[DVec3], up: DVec3) -> (usize, f64) {
+        let reach = up.length() * 1.01;
+        let deepest = (0..self.spheres.len())
+            .map(|k| (k, self.run_floor(k, up, reach)))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+            .0;
+        let start = deepest * RUN;
+        let bound = points[start..(start + RUN).min(points.len())]
+            .iter()
+            .map(|p| up.dot(*p))
+            .fold(f64::INFINITY, f64::min);
+        let mut lowest = (0, f64::INFINITY);
+        self.visit_below(points, up, bound, |i, h| {
+            if h < lowest.1 {
+                lowest = (i, h);
+            }
+        });
+        lowest
     }
 
     /// The lowest-indexed vertex whose distance `normal · v − offset` exceeds `tolerance`
@@ -77,9 +137,8 @@ mod tests {
             .find(|&(_, d)| d > tolerance)
     }
 
-    #[test]
-    fn runs_find_the_same_first_vertex_as_a_scan_of_every_vertex() {
-        // A ring of vertices (neighbours near each other) and a scattered cloud.
+    /// A ring of vertices (neighbours near each other) and a scattered cloud.
+    fn ring_and_cloud() -> [Vec<DVec3>; 2] {
         let ring: Vec<DVec3> = (0..1000)
             .map(|k| f64::from(k) * std::f64::consts::TAU / 1000.0)
             .map(|a| DVec3::new(a.cos(), 0.1 * (3.0 * a).sin(), a.sin()))
@@ -88,7 +147,34 @@ mod tests {
             .map(f64::from)
             .map(|k| DVec3::new((k * 1.7).sin(), (k * 2.3).cos(), (k * 0.37).sin()))
             .collect();
-        for vertices in [ring, cloud] {
+        [ring, cloud]
+    }
+
+    #[test]
+    fn runs_find_the_same_lowest_vertex_as_a_scan_of_every_vertex() {
+        let [ring, cloud] = ring_and_cloud();
+        // A flat ring: every vertex ties upright, and whole runs tie at a slight tilt.
+        let flat: Vec<DVec3> = ring.iter().map(|v| DVec3::new(v.x, 0.25, v.z)).collect();
+        for vertices in [ring, cloud, flat] {
+            let runs = VertexRuns::new(&vertices);
+            let mut ups = vec![DVec3::Y, -DVec3::Y, DVec3::X, DVec3::new(1e-300, 1.0, 0.0)];
+            ups.extend((0..200).map(f64::from).map(|k| {
+                DVec3::new((k * 0.9).sin(), (k * 1.1).cos(), (k * 0.3).sin()) * (1.0 + k)
+            }));
+            for up in ups {
+                let scan = vertices
+                    .iter()
+                    .map(|v| up.dot(*v))
+                    .enumerate()
+                    .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+                assert_eq!(runs.lowest(&vertices, up), scan, "up {up}");
+            }
+        }
+    }
+
+    #[test]
+    fn runs_find_the_same_first_vertex_as_a_scan_of_every_vertex() {
+        for vertices in ring_and_cloud() {
             let runs = VertexRuns::new(&vertices);
             for k in 0..200 {
                 let k = f64::from(k);
