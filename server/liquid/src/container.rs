@@ -435,11 +435,15 @@ impl Container {
         let max_volume_ml = if self.is_concave() {
             self.derived.max_volume_ml
         } else {
-            self.level_models[0].volume_below(
+            // One pass over the faces for V_m and the level's first guess (`derive_level`).
+            let (model, outflow_h) = (&self.level_models[0], liquid_up.dot(outflow_local));
+            model.prepare_for(
                 self.cavity(),
                 liquid_up,
-                liquid_up.dot(outflow_local),
-            ) * ML_PER_M3
+                outflow_h,
+                self.volume_ml / ML_PER_M3,
+            );
+            model.volume_below(self.cavity(), liquid_up, outflow_h) * ML_PER_M3
         };
         let outflow_world = self.pose.to_world(outflow_local);
         let outflow_height = if self.is_concave() {

@@ -4,7 +4,7 @@
 use glam::DVec3;
 
 use super::mesh::Cavity;
-use super::orientation::Local;
+use super::orientation::{Extent, Local};
 
 /// Iteration cap of the safeguarded solve. Bisection alone halves the bracket 60 times before
 /// reaching rounding level, so this is never reached by a converging solve; it bounds the cost
@@ -44,6 +44,35 @@ impl Cavity {
             lo + rise
         })
     }
+
+    /// Prepares the exact kernel along finite `up` if it is not yet, measuring on the way
+    /// what [`Cavity::volume_below`] at `h` and [`Cavity::level_for_volume`] of `v` read
+    /// first, so that a new orientation's `V_m` and level cost one pass over the faces (and
+    /// the level more only where its first guess's piece does not hold it). Answers as
+    /// without it, bit for bit.
+    pub fn prepare_for(&self, up: DVec3, h: f64, v: f64) {
+        if !up.is_finite() {
+            return;
+        }
+        let foresee = |e: &Extent| {
+            let below = if h > e.lo && h < e.hi {
+                h - e.lo
+            } else {
+                f64::NAN
+            };
+            let v = if v.is_nan() { 0.0 } else { v.min(self.volume) };
+            let solved =
+                !(e.hi.is_nan() || e.lo.is_nan() || e.hi <= e.lo) && v > 0.0 && v < self.volume;
+            let guess = if solved {
+                first_guess(v, e.hi - e.lo, self.volume)
+            } else {
+                f64::NAN
+            };
+            [below, guess]
+        };
+        self.along_foreseeing(up, foresee, |_| ());
+    }
+
     /// Outflow point F (eq. 2.2): the lowest vertex of the mouth's boundary along `up` (the
     /// lowest point of a planar polygon is always on its boundary); among vertices within
     /// `1e-12 · r` of the lowest, the one with the lowest vertex index.
@@ -78,7 +107,7 @@ impl Cavity {
 fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local) -> f64 {
     let tolerance = LEVEL_TOLERANCE * height;
     let (mut a, mut b) = (0.0, height);
-    let mut h = height * (v / volume);
+    let mut h = first_guess(v, height, volume);
     let (mut step, mut last_step) = (height, height);
     for _ in 0..MAX_ITERATIONS {
         let local = measure(h);
@@ -114,6 +143,11 @@ fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local)
         }
     }
     h.clamp(0.0, height)
+}
+
+/// Where the solve of `V(rise) = v` on `(0, height)` starts: the rise of a prism's level.
+fn first_guess(v: f64, height: f64, volume: f64) -> f64 {
+    height * (v / volume)
 }
 
 /// The root nearest 0 of the local cubic `f + s δ + c δ²/2 + t δ³/6` (Newton from the tangent's

@@ -146,6 +146,14 @@ impl LevelModel {
         }
     }
 
+    /// Prepares the exact kernel for a new orientation, measuring on the way the volume below
+    /// `h` and the level of `v` (`Cavity::prepare_for`); nothing for a table.
+    pub fn prepare_for(&self, cavity: &Cavity, up: DVec3, h: f64, v: f64) {
+        if self.table.is_none() {
+            cavity.prepare_for(up, h, v);
+        }
+    }
+
     /// Level for volume `v` (eq. 2.3). `cavity` must be the one the table was built for.
     pub fn level_for_volume(&self, cavity: &Cavity, up: DVec3, v: f64) -> f64 {
         match &self.table {

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use super::mesh_error::MeshError;
-use super::orientation::{Extent, Orientation, OrientationCache};
+use super::orientation::{Extent, FORESEEN, Orientation, OrientationCache};
 use super::primitives::{Mouth, Plane, Sphere};
 use super::vertex_runs::VertexRuns;
 
@@ -200,9 +200,22 @@ impl Cavity {
     /// orientation when the last query was along the same `up`, else after one pass over the
     /// mesh. The answer is a function of `up` alone, whichever way it was prepared.
     pub(super) fn along<R>(&self, up: DVec3, query: impl FnOnce(&Orientation) -> R) -> R {
+        self.along_foreseeing(up, |_| [f64::NAN; FORESEEN], query)
+    }
+
+    /// [`Cavity::along`], a pass that prepares measuring on its way at the rises `foresee`
+    /// finds from the extent (see `Orientation::prepare`).
+    pub(super) fn along_foreseeing<R>(
+        &self,
+        up: DVec3,
+        foresee: impl FnOnce(&Extent) -> [f64; FORESEEN],
+        query: impl FnOnce(&Orientation) -> R,
+    ) -> R {
         let prepare = |o: &mut Orientation| {
             let (vertices, triangles) = (&self.vertices, &self.triangles);
-            o.prepare(vertices, triangles, &self.area_vectors, self.extent(up), up);
+            let extent = self.extent(up);
+            let rises = foresee(&extent);
+            o.prepare(vertices, triangles, &self.area_vectors, extent, up, rises);
         };
         self.orientation.with(up, prepare, query)
     }
@@ -213,7 +226,9 @@ impl Cavity {
         self.orientation.passes()
     }
 
-    /// The height range along `up` and the lowest vertex, which the clipper uses as its origin.
+    /// The height range along `up` and the lowest vertex, which the clipper uses as its origin:
+    /// the first vertex of the lowest height and the highest, as a scan of every vertex finds
+    /// them, bit for bit, from the vertices' runs.
     pub(super) fn extent(&self, up: DVec3) -> Extent {
         if !up.is_finite() {
             return Extent {
@@ -222,20 +237,12 @@ impl Cavity {
                 lowest: self.vertices[0],
             };
         }
-        let mut extent = Extent {
-            lo: f64::INFINITY,
-            hi: f64::NEG_INFINITY,
-            lowest: self.vertices[0],
-        };
-        for v in &self.vertices {
-            let h = up.dot(*v);
-            if h < extent.lo {
-                extent.lo = h;
-                extent.lowest = *v;
-            }
-            extent.hi = extent.hi.max(h);
+        let (lowest, lo) = self.runs.lowest(&self.vertices, up);
+        Extent {
+            lo,
+            hi: self.runs.highest(&self.vertices, up),
+            lowest: self.vertices[lowest],
         }
-        extent
     }
 }
 

@@ -97,9 +97,16 @@ pub(super) struct Orientation {
     heights: Vec<f64>,
     spans: Vec<Span>,
     flats: Vec<Flat>,
+    /// What the pass that prepared the orientation measured on its way (see
+    /// [`Orientation::prepare`]): `measure` at these rises, bit for bit.
+    foreseen: [Option<(f64, Local)>; FORESEEN],
     /// Orientations prepared into this cache so far.
     passes: u64,
 }
+
+/// Rises a pass that prepares an orientation can measure on its way: `V_m`'s and the level's
+/// first guess.
+pub(super) const FORESEEN: usize = 2;
 
 impl Orientation {
     fn prepared_for(&self, up: DVec3) -> bool {
@@ -107,7 +114,12 @@ impl Orientation {
     }
 
     /// Prepares for finite `up`: the extent, every vertex's height above the lowest and every
-    /// face's span. Reuses the buffers, so it allocates only while they grow.
+    /// face's span; and measures on the way at `foresee` (rises; those not finite are none),
+    /// so that the queries a new orientation is prepared for read no more pass over the
+    /// faces. A measure sums the horizontal faces first, then the sloped ones in face order;
+    /// the pass meets them mixed, so what it measured is kept only where the orientation has
+    /// no horizontal face (any tilt off a face's normal), where it is that sum bit for bit.
+    /// Reuses the buffers, so it allocates only while they grow.
     pub fn prepare(
         &mut self,
         vertices: &[DVec3],
@@ -115,6 +127,7 @@ impl Orientation {
         area_vectors: &[DVec3],
         extent: Extent,
         up: DVec3,
+        foresee: [f64; FORESEEN],
     ) {
         let origin = extent.lowest;
         self.up = Some(up.to_array().map(f64::to_bits));
@@ -126,6 +139,10 @@ impl Orientation {
             .extend(vertices.iter().map(|v| up.dot(*v - origin)));
         self.spans.clear();
         self.flats.clear();
+        // An unwanted rise stands below every face: each face costs it one comparison.
+        let rises = foresee.map(|r| if r.is_finite() { r } else { -1.0 });
+        let [first, second] = rises;
+        let (mut at_first, mut at_second) = (Pass::new(), Pass::new());
         for (tri, m) in triangles.iter().zip(area_vectors) {
             let [i0, i1, i2] = tri.map(|i| i as usize);
             let (a, b, c) = (self.heights[i0], self.heights[i1], self.heights[i2]);
@@ -147,7 +164,20 @@ impl Orientation {
                 self.flats.push(Flat { y: y0, u, w });
                 continue;
             }
-            self.spans.push(Span { y0, y1, y2, u, w });
+            let span = Span { y0, y1, y2, u, w };
+            at_first.span(&span, first);
+            at_second.span(&span, second);
+            self.spans.push(span);
+        }
+        let scale = self.inverse_length_squared;
+        for ((seen, pass), rise) in self
+            .foreseen
+            .iter_mut()
+            .zip([at_first, at_second])
+            .zip(foresee)
+        {
+            *seen = (self.flats.is_empty() && rise.is_finite())
+                .then(|| (rise, pass.local(rise, scale)));
         }
     }
 
@@ -155,54 +185,98 @@ impl Orientation {
     /// faces, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
     /// `curvature` and `third` are that cubic's.
     pub fn measure(&self, rise: f64) -> Local {
-        // Σ φ w, Σ φ u and the first two derivatives of Σ φ u.
-        let (mut sw, mut su, mut du, mut ddu) = (0.0, 0.0, 0.0, 0.0);
-        let (mut floor, mut ceiling) = (0.0f64, f64::INFINITY);
+        let seen = self.foreseen.iter().flatten();
+        if let Some((_, local)) = seen
+            .into_iter()
+            .find(|(r, _)| r.to_bits() == rise.to_bits())
+        {
+            return *local;
+        }
+        let mut pass = Pass::new();
         for f in &self.flats {
-            if rise >= f.y {
-                sw += f.w;
-                su += f.u;
-                floor = max(floor, f.y);
-            } else {
-                ceiling = min(ceiling, f.y);
-            }
+            pass.flat(f, rise);
         }
         for s in &self.spans {
-            if rise < s.y0 {
-                ceiling = min(ceiling, s.y0);
-                continue;
-            }
-            if rise >= s.y2 {
-                sw += s.w;
-                su += s.u;
-                floor = max(floor, s.y2);
-            } else if rise < s.y1 {
-                (floor, ceiling) = (max(floor, s.y0), min(ceiling, s.y1));
-                let (k_low, _, _) = coefficients(s);
-                let t = rise - s.y0;
-                let phi = t * t * k_low;
-                sw += phi * s.w;
-                su += phi * s.u;
-                du += 2.0 * t * k_low * s.u;
-                ddu += 2.0 * k_low * s.u;
-            } else {
-                (floor, ceiling) = (max(floor, s.y1), min(ceiling, s.y2));
-                let (_, k_high, at_middle) = coefficients(s);
-                let (t, width) = (rise - s.y1, s.y2 - s.y1);
-                let phi = at_middle + t * (2.0 * width - t) * k_high;
-                sw += phi * s.w;
-                su += phi * s.u;
-                du += 2.0 * (width - t) * k_high * s.u;
-                ddu -= 2.0 * k_high * s.u;
-            }
+            pass.span(s, rise);
         }
-        let scale = self.inverse_length_squared;
+        pass.local(rise, self.inverse_length_squared)
+    }
+}
+
+/// One streaming pass at one rise: Σ φ w, Σ φ u and the first two derivatives of Σ φ u, and
+/// the piece around the rise, summed face by face in the order the faces are given.
+#[derive(Clone, Copy, Debug)]
+struct Pass {
+    sw: f64,
+    su: f64,
+    du: f64,
+    ddu: f64,
+    floor: f64,
+    ceiling: f64,
+}
+
+impl Pass {
+    fn new() -> Pass {
+        Pass {
+            sw: 0.0,
+            su: 0.0,
+            du: 0.0,
+            ddu: 0.0,
+            floor: 0.0,
+            ceiling: f64::INFINITY,
+        }
+    }
+
+    #[inline(always)]
+    fn flat(&mut self, f: &Flat, rise: f64) {
+        if rise >= f.y {
+            self.sw += f.w;
+            self.su += f.u;
+            self.floor = max(self.floor, f.y);
+        } else {
+            self.ceiling = min(self.ceiling, f.y);
+        }
+    }
+
+    #[inline(always)]
+    fn span(&mut self, s: &Span, rise: f64) {
+        if rise < s.y0 {
+            self.ceiling = min(self.ceiling, s.y0);
+            return;
+        }
+        if rise >= s.y2 {
+            self.sw += s.w;
+            self.su += s.u;
+            self.floor = max(self.floor, s.y2);
+        } else if rise < s.y1 {
+            (self.floor, self.ceiling) = (max(self.floor, s.y0), min(self.ceiling, s.y1));
+            let (k_low, _, _) = coefficients(s);
+            let t = rise - s.y0;
+            let phi = t * t * k_low;
+            self.sw += phi * s.w;
+            self.su += phi * s.u;
+            self.du += 2.0 * t * k_low * s.u;
+            self.ddu += 2.0 * k_low * s.u;
+        } else {
+            (self.floor, self.ceiling) = (max(self.floor, s.y1), min(self.ceiling, s.y2));
+            let (_, k_high, at_middle) = coefficients(s);
+            let (t, width) = (rise - s.y1, s.y2 - s.y1);
+            let phi = at_middle + t * (2.0 * width - t) * k_high;
+            self.sw += phi * s.w;
+            self.su += phi * s.u;
+            self.du += 2.0 * (width - t) * k_high * s.u;
+            self.ddu -= 2.0 * k_high * s.u;
+        }
+    }
+
+    /// The volume below `rise` and its derivatives, `scale` being `1 / |up|²`.
+    fn local(&self, rise: f64, scale: f64) -> Local {
         Local {
-            volume: (sw - rise * scale * su) / 3.0,
-            slope: -su * scale,
-            curvature: -du * scale,
-            third: -ddu * scale,
-            piece: (floor, ceiling),
+            volume: (self.sw - rise * scale * self.su) / 3.0,
+            slope: -self.su * scale,
+            curvature: -self.du * scale,
+            third: -self.ddu * scale,
+            piece: (self.floor, self.ceiling),
         }
     }
 }

@@ -42,6 +42,40 @@ impl VertexRuns {
         up.dot(center) - reach * (radius + ROUNDING_SLACK * (center.length() + radius))
     }
 
+    /// A height along `up` at or above every computed height `up · p` of run `k`'s points.
+    fn run_ceiling(&self, k: usize, up: DVec3, reach: f64) -> f64 {
+        let (center, radius) = self.spheres[k];
+        up.dot(center) + reach * (radius + ROUNDING_SLACK * (center.length() + radius))
+    }
+
+    /// The highest height `up · p` over `points` (finite, not empty, `up` finite) as
+    /// `f64::max` folds them in index order from −∞, bit for bit (a zero's sign included):
+    /// runs wholly below the highest of the run reaching highest are left out, which cannot
+    /// change the fold, since `max` keeps the larger of two different numbers.
+    pub fn highest(&self, points: &[DVec3], up: DVec3) -> f64 {
+        let reach = up.length() * 1.01;
+        let tallest = (0..self.spheres.len())
+            .map(|k| (k, self.run_ceiling(k, up, reach)))
+            .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a })
+            .0;
+        let start = tallest * RUN;
+        let bound = points[start..(start + RUN).min(points.len())]
+            .iter()
+            .map(|p| up.dot(*p))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut highest = f64::NEG_INFINITY;
+        for k in 0..self.spheres.len() {
+            if self.run_ceiling(k, up, reach) < bound {
+                continue;
+            }
+            let start = k * RUN;
+            for p in &points[start..(start + RUN).min(points.len())] {
+                highest = highest.max(up.dot(*p));
+            }
+        }
+        highest
+    }
+
     /// `visit(i, up · points[i])` for every point whose height along finite `up` is at most
     /// `limit`, in index order; some points above `limit` are visited too (those of runs
     /// that reach below it).
@@ -151,7 +185,7 @@ mod tests {
     }
 
     #[test]
-    fn runs_find_the_same_lowest_vertex_as_a_scan_of_every_vertex() {
+    fn runs_find_the_same_lowest_and_highest_as_a_scan_of_every_vertex() {
         let [ring, cloud] = ring_and_cloud();
         // A flat ring: every vertex ties upright, and whole runs tie at a slight tilt.
         let flat: Vec<DVec3> = ring.iter().map(|v| DVec3::new(v.x, 0.25, v.z)).collect();
@@ -168,6 +202,14 @@ mod tests {
                     .enumerate()
                     .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
                 assert_eq!(runs.lowest(&vertices, up), scan, "up {up}");
+                let highest = vertices
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, v| m.max(up.dot(*v)));
+                assert_eq!(
+                    runs.highest(&vertices, up).to_bits(),
+                    highest.to_bits(),
+                    "up {up}"
+                );
             }
         }
     }
