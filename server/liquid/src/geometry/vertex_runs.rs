@@ -21,6 +21,8 @@ const ROUNDING_SLACK: f64 = 1e-12;
 pub(super) struct VertexRuns {
     /// Centre and radius of each run's sphere.
     spheres: Vec<(DVec3, f64)>,
+    /// Each radius grown by the rounding slack, for the bounds along a direction.
+    reaches: Vec<f64>,
 }
 
 impl VertexRuns {
@@ -32,20 +34,22 @@ impl VertexRuns {
                 let radius = run.iter().map(|v| v.distance(center)).fold(0.0, f64::max);
                 (center, radius)
             })
+            .collect::<Vec<_>>();
+        let reaches = spheres
+            .iter()
+            .map(|&(center, radius)| radius + ROUNDING_SLACK * (center.length() + radius))
             .collect();
-        VertexRuns { spheres }
+        VertexRuns { spheres, reaches }
     }
 
     /// A height along `up` at or below every computed height `up · p` of run `k`'s points.
     fn run_floor(&self, k: usize, up: DVec3, reach: f64) -> f64 {
-        let (center, radius) = self.spheres[k];
-        up.dot(center) - reach * (radius + ROUNDING_SLACK * (center.length() + radius))
+        up.dot(self.spheres[k].0) - reach * self.reaches[k]
     }
 
     /// A height along `up` at or above every computed height `up · p` of run `k`'s points.
     fn run_ceiling(&self, k: usize, up: DVec3, reach: f64) -> f64 {
-        let (center, radius) = self.spheres[k];
-        up.dot(center) + reach * (radius + ROUNDING_SLACK * (center.length() + radius))
+        up.dot(self.spheres[k].0) + reach * self.reaches[k]
     }
 
     /// The highest height `up · p` over `points` (finite, not empty, `up` finite) as
@@ -53,6 +57,11 @@ impl VertexRuns {
     /// runs wholly below the highest of the run reaching highest are left out, which cannot
     /// change the fold, since `max` keeps the larger of two different numbers.
     pub fn highest(&self, points: &[DVec3], up: DVec3) -> f64 {
+        if self.spheres.len() == 1 {
+            return points
+                .iter()
+                .fold(f64::NEG_INFINITY, |m, p| m.max(up.dot(*p)));
+        }
         let reach = up.length() * 1.01;
         let tallest = (0..self.spheres.len())
             .map(|k| (k, self.run_ceiling(k, up, reach)))
@@ -87,8 +96,10 @@ impl VertexRuns {
         mut visit: impl FnMut(usize, f64),
     ) {
         let reach = up.length() * 1.01;
-        for k in 0..self.spheres.len() {
-            if self.run_floor(k, up, reach) > limit {
+        // One run is read whole: its bound would cost more than it saves.
+        let runs = self.spheres.len();
+        for k in 0..runs {
+            if runs > 1 && self.run_floor(k, up, reach) > limit {
                 continue;
             }
             let start = k * RUN;
@@ -103,6 +114,13 @@ impl VertexRuns {
     /// point at it: a scan of every point in order, keeping the first strictly lower. The run
     /// reaching lowest gives a first bound; only runs reaching below it are scanned.
     pub fn lowest(&self, points: &[DVec3], up: DVec3) -> (usize, f64) {
+        let first_lowest = |lowest: (usize, f64), (i, h): (usize, f64)| {
+            if h < lowest.1 { (i, h) } else { lowest }
+        };
+        if self.spheres.len() == 1 {
+            let heights = points.iter().map(|p| up.dot(*p)).enumerate();
+            return heights.fold((0, f64::INFINITY), first_lowest);
+        }
         let reach = up.length() * 1.01;
         let deepest = (0..self.spheres.len())
             .map(|k| (k, self.run_floor(k, up, reach)))
@@ -115,9 +133,7 @@ impl VertexRuns {
             .fold(f64::INFINITY, f64::min);
         let mut lowest = (0, f64::INFINITY);
         self.visit_below(points, up, bound, |i, h| {
-            if h < lowest.1 {
-                lowest = (i, h);
-            }
+            lowest = first_lowest(lowest, (i, h))
         });
         lowest
     }
