@@ -28,7 +28,7 @@ impl Cavity {
             } else if h >= o.extent.hi {
                 self.volume
             } else {
-                o.measure(h - o.extent.lo).volume.clamp(0.0, self.volume)
+                o.volume_at(h - o.extent.lo).clamp(0.0, self.volume)
             }
         })
     }

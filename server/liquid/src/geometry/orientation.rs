@@ -98,14 +98,16 @@ pub(super) struct Orientation {
     spans: Vec<Span>,
     flats: Vec<Flat>,
     /// What the pass that prepared the orientation measured on its way (see
-    /// [`Orientation::prepare`]): `measure` at these rises, bit for bit.
-    foreseen: [Option<(f64, Local)>; FORESEEN],
+    /// [`Orientation::prepare`]), bit for bit: the volume below the first foreseen rise, and
+    /// `measure` at the second.
+    foreseen_volume: Option<(f64, f64)>,
+    foreseen: Option<(f64, Local)>,
     /// Orientations prepared into this cache so far.
     passes: u64,
 }
 
-/// Rises a pass that prepares an orientation can measure on its way: `V_m`'s and the level's
-/// first guess.
+/// Rises a pass that prepares an orientation can measure on its way: `V_m`'s (the volume
+/// only) and the level's first guess.
 pub(super) const FORESEEN: usize = 2;
 
 impl Orientation {
@@ -114,11 +116,12 @@ impl Orientation {
     }
 
     /// Prepares for finite `up`: the extent, every vertex's height above the lowest and every
-    /// face's span; and measures on the way at `foresee` (rises; those not finite are none),
-    /// so that the queries a new orientation is prepared for read no more pass over the
-    /// faces. A measure sums the horizontal faces first, then the sloped ones in face order;
-    /// the pass meets them mixed, so what it measured is kept only where the orientation has
-    /// no horizontal face (any tilt off a face's normal), where it is that sum bit for bit.
+    /// face's span; then measures the volume below `foresee[0]` and everything below
+    /// `foresee[1]` (rises; those not finite are none) in one more loop over the spans, so
+    /// that the queries a new orientation is prepared for cost one loop, whose two sums run
+    /// side by side, instead of one each. A measure sums the horizontal faces first, then the
+    /// sloped ones in face order; that loop is done only where the orientation has no
+    /// horizontal face (any tilt off a face's normal), where it is that sum bit for bit.
     /// Reuses the buffers, so it allocates only while they grow.
     pub fn prepare(
         &mut self,
@@ -139,10 +142,6 @@ impl Orientation {
             .extend(vertices.iter().map(|v| up.dot(*v - origin)));
         self.spans.clear();
         self.flats.clear();
-        // An unwanted rise stands below every face: each face costs it one comparison.
-        let rises = foresee.map(|r| if r.is_finite() { r } else { -1.0 });
-        let [first, second] = rises;
-        let (mut at_first, mut at_second) = (Pass::new(), Pass::new());
         for (tri, m) in triangles.iter().zip(area_vectors) {
             let [i0, i1, i2] = tri.map(|i| i as usize);
             let (a, b, c) = (self.heights[i0], self.heights[i1], self.heights[i2]);
@@ -164,20 +163,42 @@ impl Orientation {
                 self.flats.push(Flat { y: y0, u, w });
                 continue;
             }
-            let span = Span { y0, y1, y2, u, w };
-            at_first.span(&span, first);
-            at_second.span(&span, second);
-            self.spans.push(span);
+            self.spans.push(Span { y0, y1, y2, u, w });
+        }
+        self.foresee(foresee);
+    }
+
+    /// The loop of [`Orientation::prepare`] that measures at the foreseen rises. Its sums
+    /// are the only values carried from face to face (a volume's two and a measure's six),
+    /// so they stay in registers: each chain of additions costs its latency once per face,
+    /// and the two chains overlap.
+    fn foresee(&mut self, [first, second]: [f64; FORESEEN]) {
+        self.foreseen_volume = None;
+        self.foreseen = None;
+        if !self.flats.is_empty() || !(first.is_finite() || second.is_finite()) {
+            return;
+        }
+        // An unwanted rise stands below every face: each face costs it one comparison.
+        let [low, high] = [first, second].map(|r| if r.is_finite() { r } else { -1.0 });
+        let (mut volume, mut pass) = (VolumePass::default(), Pass::new());
+        for s in &self.spans {
+            volume.span(s, low);
+            pass.span(s, high);
         }
         let scale = self.inverse_length_squared;
-        for ((seen, pass), rise) in self
-            .foreseen
-            .iter_mut()
-            .zip([at_first, at_second])
-            .zip(foresee)
-        {
-            *seen = (self.flats.is_empty() && rise.is_finite())
-                .then(|| (rise, pass.local(rise, scale)));
+        self.foreseen_volume = first
+            .is_finite()
+            .then(|| (first, pass_volume(volume.sw, volume.su, first, scale)));
+        self.foreseen = second
+            .is_finite()
+            .then(|| (second, pass.local(second, scale)));
+    }
+
+    /// `measure(rise).volume`, bit for bit.
+    pub fn volume_at(&self, rise: f64) -> f64 {
+        match self.foreseen_volume {
+            Some((r, volume)) if r.to_bits() == rise.to_bits() => volume,
+            _ => self.measure(rise).volume,
         }
     }
 
@@ -185,12 +206,10 @@ impl Orientation {
     /// faces, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
     /// `curvature` and `third` are that cubic's.
     pub fn measure(&self, rise: f64) -> Local {
-        let seen = self.foreseen.iter().flatten();
-        if let Some((_, local)) = seen
-            .into_iter()
-            .find(|(r, _)| r.to_bits() == rise.to_bits())
+        if let Some((r, local)) = self.foreseen
+            && r.to_bits() == rise.to_bits()
         {
-            return *local;
+            return local;
         }
         let mut pass = Pass::new();
         for f in &self.flats {
@@ -250,18 +269,14 @@ impl Pass {
             self.floor = max(self.floor, s.y2);
         } else if rise < s.y1 {
             (self.floor, self.ceiling) = (max(self.floor, s.y0), min(self.ceiling, s.y1));
-            let (k_low, _, _) = coefficients(s);
-            let t = rise - s.y0;
-            let phi = t * t * k_low;
+            let (t, k_low, phi) = lower(s, rise);
             self.sw += phi * s.w;
             self.su += phi * s.u;
             self.du += 2.0 * t * k_low * s.u;
             self.ddu += 2.0 * k_low * s.u;
         } else {
             (self.floor, self.ceiling) = (max(self.floor, s.y1), min(self.ceiling, s.y2));
-            let (_, k_high, at_middle) = coefficients(s);
-            let (t, width) = (rise - s.y1, s.y2 - s.y1);
-            let phi = at_middle + t * (2.0 * width - t) * k_high;
+            let (t, width, k_high, phi) = upper(s, rise);
             self.sw += phi * s.w;
             self.su += phi * s.u;
             self.du += 2.0 * (width - t) * k_high * s.u;
@@ -272,13 +287,64 @@ impl Pass {
     /// The volume below `rise` and its derivatives, `scale` being `1 / |up|²`.
     fn local(&self, rise: f64, scale: f64) -> Local {
         Local {
-            volume: (self.sw - rise * scale * self.su) / 3.0,
+            volume: pass_volume(self.sw, self.su, rise, scale),
             slope: -self.su * scale,
             curvature: -self.du * scale,
             third: -self.ddu * scale,
             piece: (self.floor, self.ceiling),
         }
     }
+}
+
+/// A [`Pass`] that sums only what the volume needs, Σ φ w and Σ φ u, with the same
+/// arithmetic.
+#[derive(Clone, Copy, Debug, Default)]
+struct VolumePass {
+    sw: f64,
+    su: f64,
+}
+
+impl VolumePass {
+    #[inline(always)]
+    fn span(&mut self, s: &Span, rise: f64) {
+        if rise < s.y0 {
+            return;
+        }
+        if rise >= s.y2 {
+            self.sw += s.w;
+            self.su += s.u;
+            return;
+        }
+        let phi = if rise < s.y1 {
+            lower(s, rise).2
+        } else {
+            upper(s, rise).3
+        };
+        self.sw += phi * s.w;
+        self.su += phi * s.u;
+    }
+}
+
+/// The volume below `rise` from a pass's sums.
+fn pass_volume(sw: f64, su: f64, rise: f64, scale: f64) -> f64 {
+    (sw - rise * scale * su) / 3.0
+}
+
+/// `φ` of a face cut below its middle height: `(t, k_low, φ)`, `t` the rise above `y0`.
+#[inline(always)]
+fn lower(s: &Span, rise: f64) -> (f64, f64, f64) {
+    let (k_low, _, _) = coefficients(s);
+    let t = rise - s.y0;
+    (t, k_low, t * t * k_low)
+}
+
+/// `φ` of a face cut above its middle height: `(t, y2 − y1, k_high, φ)`, `t` the rise above
+/// `y1`.
+#[inline(always)]
+fn upper(s: &Span, rise: f64) -> (f64, f64, f64, f64) {
+    let (_, k_high, at_middle) = coefficients(s);
+    let (t, width) = (rise - s.y1, s.y2 - s.y1);
+    (t, width, k_high, at_middle + t * (2.0 * width - t) * k_high)
 }
 
 /// The smaller and the larger of two finite numbers, by one comparison (`f64::min` and `max`

@@ -19,10 +19,14 @@ const ROUNDING_SLACK: f64 = 1e-12;
 
 #[derive(Clone, Debug)]
 pub(super) struct VertexRuns {
-    /// Centre and radius of each run's sphere.
+    /// Centre and radius of each run's sphere, for the planes of convexity checks.
     spheres: Vec<(DVec3, f64)>,
-    /// Each radius grown by the rounding slack, for the bounds along a direction.
-    reaches: Vec<f64>,
+    /// Centre and half extents of each run's box, for heights along a direction: tighter
+    /// than the sphere for a run along a flat ring (a cup's rim or base), whose heights barely
+    /// differ at a small tilt.
+    boxes: Vec<(DVec3, DVec3)>,
+    /// Each box's rounding slack (for a unit direction).
+    slacks: Vec<f64>,
 }
 
 impl VertexRuns {
@@ -35,21 +39,43 @@ impl VertexRuns {
                 (center, radius)
             })
             .collect::<Vec<_>>();
-        let reaches = spheres
-            .iter()
-            .map(|&(center, radius)| radius + ROUNDING_SLACK * (center.length() + radius))
+        let boxes: Vec<(DVec3, DVec3)> = vertices
+            .chunks(RUN)
+            .map(|run| {
+                let lo = run.iter().copied().fold(DVec3::INFINITY, DVec3::min);
+                let hi = run.iter().copied().fold(DVec3::NEG_INFINITY, DVec3::max);
+                let center = 0.5 * (lo + hi);
+                let half = run
+                    .iter()
+                    .fold(DVec3::ZERO, |h, v| h.max((*v - center).abs()));
+                (center, half)
+            })
             .collect();
-        VertexRuns { spheres, reaches }
+        let slacks = boxes
+            .iter()
+            .map(|&(center, half)| ROUNDING_SLACK * (center.length() + half.length()))
+            .collect();
+        VertexRuns {
+            spheres,
+            boxes,
+            slacks,
+        }
+    }
+
+    /// How far run `k`'s heights along `up` may stand from its box centre's, rounding
+    /// included; `length` is `|up|`.
+    fn run_reach(&self, k: usize, up: DVec3, length: f64) -> f64 {
+        up.abs().dot(self.boxes[k].1) * 1.01 + length * self.slacks[k]
     }
 
     /// A height along `up` at or below every computed height `up · p` of run `k`'s points.
-    fn run_floor(&self, k: usize, up: DVec3, reach: f64) -> f64 {
-        up.dot(self.spheres[k].0) - reach * self.reaches[k]
+    fn run_floor(&self, k: usize, up: DVec3, length: f64) -> f64 {
+        up.dot(self.boxes[k].0) - self.run_reach(k, up, length)
     }
 
     /// A height along `up` at or above every computed height `up · p` of run `k`'s points.
-    fn run_ceiling(&self, k: usize, up: DVec3, reach: f64) -> f64 {
-        up.dot(self.spheres[k].0) + reach * self.reaches[k]
+    fn run_ceiling(&self, k: usize, up: DVec3, length: f64) -> f64 {
+        up.dot(self.boxes[k].0) + self.run_reach(k, up, length)
     }
 
     /// The highest height `up · p` over `points` (finite, not empty, `up` finite) as
@@ -62,9 +88,9 @@ impl VertexRuns {
                 .iter()
                 .fold(f64::NEG_INFINITY, |m, p| m.max(up.dot(*p)));
         }
-        let reach = up.length() * 1.01;
+        let length = up.length();
         let tallest = (0..self.spheres.len())
-            .map(|k| (k, self.run_ceiling(k, up, reach)))
+            .map(|k| (k, self.run_ceiling(k, up, length)))
             .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a })
             .0;
         let start = tallest * RUN;
@@ -74,7 +100,7 @@ impl VertexRuns {
             .fold(f64::NEG_INFINITY, f64::max);
         let mut highest = f64::NEG_INFINITY;
         for k in 0..self.spheres.len() {
-            if self.run_ceiling(k, up, reach) < bound {
+            if self.run_ceiling(k, up, length) < bound {
                 continue;
             }
             let start = k * RUN;
@@ -95,11 +121,11 @@ impl VertexRuns {
         limit: f64,
         mut visit: impl FnMut(usize, f64),
     ) {
-        let reach = up.length() * 1.01;
+        let length = up.length();
         // One run is read whole: its bound would cost more than it saves.
-        let runs = self.spheres.len();
+        let runs = self.boxes.len();
         for k in 0..runs {
-            if runs > 1 && self.run_floor(k, up, reach) > limit {
+            if runs > 1 && self.run_floor(k, up, length) > limit {
                 continue;
             }
             let start = k * RUN;
@@ -121,9 +147,9 @@ impl VertexRuns {
             let heights = points.iter().map(|p| up.dot(*p)).enumerate();
             return heights.fold((0, f64::INFINITY), first_lowest);
         }
-        let reach = up.length() * 1.01;
+        let length = up.length();
         let deepest = (0..self.spheres.len())
-            .map(|k| (k, self.run_floor(k, up, reach)))
+            .map(|k| (k, self.run_floor(k, up, length)))
             .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
             .0;
         let start = deepest * RUN;
