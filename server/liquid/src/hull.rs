@@ -5,6 +5,8 @@
 //! every region's vertices, which bounds the container more tightly than its sphere does.
 //! Built once per scene.
 
+use std::collections::HashMap;
+
 use crate::geometry::RegionTree;
 use crate::pose::Pose;
 use glam::{DMat3, DVec3};
@@ -24,6 +26,38 @@ pub(crate) struct Hull {
     half: DVec3,
 }
 
+/// Whether two planes are one (normals within [`SAME_PLANE`] in every component, offsets
+/// within it relative to the region's size).
+fn same_plane((n, d): (DVec3, f64), normal: DVec3, offset: f64, scale: f64) -> bool {
+    (n - normal).abs().max_element() <= SAME_PLANE && (d - offset).abs() <= SAME_PLANE * scale
+}
+
+/// A region's planes kept so far, by their normal's x in buckets twice [`SAME_PLANE`] wide,
+/// so that a plane is compared only with the few whose normal's x is within `SAME_PLANE` of
+/// its own (those of its bucket and the two beside it) instead of with every plane kept: the
+/// same answer as comparing with all, at about the cost of one comparison a plane, not one a
+/// plane kept (20,000 faces took seconds).
+#[derive(Default)]
+struct KnownPlanes(HashMap<i64, Vec<usize>>);
+
+impl KnownPlanes {
+    fn bucket(normal: DVec3) -> i64 {
+        (normal.x / (2.0 * SAME_PLANE)).floor() as i64
+    }
+
+    fn has(&self, planes: &[(DVec3, f64)], normal: DVec3, offset: f64, scale: f64) -> bool {
+        let bucket = Self::bucket(normal);
+        (bucket - 1..=bucket + 1)
+            .filter_map(|b| self.0.get(&b))
+            .flatten()
+            .any(|&k| same_plane(planes[k], normal, offset, scale))
+    }
+
+    fn add(&mut self, index: usize, normal: DVec3) {
+        self.0.entry(Self::bucket(normal)).or_default().push(index);
+    }
+}
+
 impl Hull {
     pub(crate) fn of(regions: &RegionTree) -> Hull {
         let mut planes: Vec<(DVec3, f64)> = Vec::new();
@@ -40,12 +74,10 @@ impl Hull {
                 .bounding_sphere()
                 .radius
                 .max(f64::MIN_POSITIVE);
+            let mut known = KnownPlanes::default();
             for plane in region.cavity.face_planes() {
-                let known = planes[start..].iter().any(|(n, d)| {
-                    (*n - plane.normal).abs().max_element() <= SAME_PLANE
-                        && (d - plane.offset).abs() <= SAME_PLANE * scale
-                });
-                if !known {
+                if !known.has(&planes, plane.normal, plane.offset, scale) {
+                    known.add(planes.len(), plane.normal);
                     planes.push((plane.normal, plane.offset));
                 }
             }
@@ -76,5 +108,56 @@ impl Hull {
     pub(crate) fn region(&self, r: usize) -> &[(DVec3, f64)] {
         let (start, end) = self.ranges[r];
         &self.planes[start as usize..end as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::concave_shapes::{bottle, lathe_regions};
+    use crate::geometry::shapes::{cuboid, cylinder};
+
+    /// Each region's planes by comparing every face's plane with every plane kept before it:
+    /// what the buckets must keep, in the same order.
+    fn planes_one_by_one(regions: &RegionTree) -> Vec<(DVec3, f64)> {
+        let mut planes: Vec<(DVec3, f64)> = Vec::new();
+        for region in regions.regions() {
+            let start = planes.len();
+            let scale = region.cavity.bounding_sphere().radius;
+            for plane in region.cavity.face_planes() {
+                let known = planes[start..]
+                    .iter()
+                    .any(|&p| same_plane(p, plane.normal, plane.offset, scale));
+                if !known {
+                    planes.push((plane.normal, plane.offset));
+                }
+            }
+        }
+        planes
+    }
+
+    #[test]
+    fn the_buckets_keep_the_planes_a_comparison_with_every_kept_plane_keeps() {
+        let profile = [(0.035, 0.0), (0.04, 0.03), (0.042, 0.07), (0.043, 0.1)];
+        let trees = [
+            RegionTree::single(cylinder(0.04, 0.1, 12).unwrap()),
+            RegionTree::single(cylinder(0.04, 0.1, 4096).unwrap()),
+            RegionTree::single(cuboid(DVec3::new(0.1, 0.2, 0.05)).unwrap()),
+            bottle(0.035, 0.1, 0.03, 0.012, 0.04, 16).unwrap(),
+            lathe_regions(&profile, 2500).unwrap(),
+        ];
+        for tree in &trees {
+            let want = planes_one_by_one(tree);
+            let hull = Hull::of(tree);
+            assert_eq!(hull.planes, want);
+            assert!(
+                hull.planes.len()
+                    < tree
+                        .regions()
+                        .iter()
+                        .map(|r| r.cavity.triangles().len())
+                        .sum()
+            );
+        }
     }
 }
