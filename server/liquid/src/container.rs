@@ -427,7 +427,6 @@ impl Container {
         let up_local = self.pose.local_direction(DVec3::Y);
         let liquid_up = self.liquid_up(up_local);
         let local_sphere = self.regions.bounding_sphere();
-        let (bottom_y, lowest_world) = self.lowest_along_gravity(up_local);
         self.derive_region_up(up_local, liquid_up);
         // F is the mouth's, along its level group's normal.
         let outflow_up = self.region_up[self.root];
@@ -445,6 +444,8 @@ impl Container {
             );
             model.volume_below(self.cavity(), liquid_up, outflow_h) * ML_PER_M3
         };
+        // After V_m: at rest the kernel is oriented along gravity and holds the lowest point.
+        let (bottom_y, lowest_world) = self.lowest_along_gravity(up_local);
         let outflow_world = self.pose.to_world(outflow_local);
         let outflow_height = if self.is_concave() {
             self.region_height(outflow_up, up_local, outflow_local, outflow_world)
@@ -470,7 +471,7 @@ impl Container {
             lowest_world,
         };
         self.liquid
-            .derive_pose(&self.regions, &self.region_up, &self.pose);
+            .derive_pose(&self.regions, &self.region_up, &self.pose, outflow_local);
     }
 
     /// Sets the surface height: `known` (a region of the host and the surface height that

@@ -177,11 +177,15 @@ impl Cavity {
     }
 
     /// The lowest vertex along `up` (the first of those tied; the first vertex for a
-    /// non-finite `up`), as [`Cavity::extent`] finds it, but skipping the runs of vertices
-    /// wholly above the lowest: it neither needs nor turns the exact kernel's orientation.
+    /// non-finite `up`), as [`Cavity::extent`] finds it: the exact kernel's when it is
+    /// oriented along `up`, else from the runs of vertices reaching lowest; it neither needs
+    /// nor turns the kernel's orientation.
     pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
         if !up.is_finite() {
             return self.vertices[0];
+        }
+        if let Some(extent) = self.orientation.extent_if_prepared(up) {
+            return extent.lowest;
         }
         self.vertices[self.runs.lowest(&self.vertices, up).0]
     }
@@ -237,10 +241,10 @@ impl Cavity {
                 lowest: self.vertices[0],
             };
         }
-        let (lowest, lo) = self.runs.lowest(&self.vertices, up);
+        let ((lowest, lo), hi) = self.runs.extent(&self.vertices, up);
         Extent {
             lo,
-            hi: self.runs.highest(&self.vertices, up),
+            hi,
             lowest: self.vertices[lowest],
         }
     }

@@ -401,6 +401,12 @@ impl OrientationCache {
         }
     }
 
+    /// The extent along `up` if the cache holds that orientation (and is free).
+    pub fn extent_if_prepared(&self, up: DVec3) -> Option<Extent> {
+        let cached = self.0.try_lock().ok()?;
+        cached.prepared_for(up).then_some(cached.extent)
+    }
+
     /// Orientations prepared into this cache so far.
     pub fn passes(&self) -> u64 {
         self.0.lock().map_or(0, |o| o.passes)

@@ -78,6 +78,23 @@ impl VertexRuns {
         up.dot(self.boxes[k].0) + self.run_reach(k, up, length)
     }
 
+    /// [`VertexRuns::lowest`] and [`VertexRuns::highest`] together: for one run, from one
+    /// scan of its points.
+    pub fn extent(&self, points: &[DVec3], up: DVec3) -> ((usize, f64), f64) {
+        if self.boxes.len() > 1 {
+            return (self.lowest(points, up), self.highest(points, up));
+        }
+        let (mut lowest, mut highest) = ((0, f64::INFINITY), f64::NEG_INFINITY);
+        for (i, p) in points.iter().enumerate() {
+            let h = up.dot(*p);
+            if h < lowest.1 {
+                lowest = (i, h);
+            }
+            highest = highest.max(h);
+        }
+        (lowest, highest)
+    }
+
     /// The highest height `up · p` over `points` (finite, not empty, `up` finite) as
     /// `f64::max` folds them in index order from −∞, bit for bit (a zero's sign included):
     /// runs wholly below the highest of the run reaching highest are left out, which cannot
@@ -250,6 +267,20 @@ mod tests {
                 assert_eq!(
                     runs.highest(&vertices, up).to_bits(),
                     highest.to_bits(),
+                    "up {up}"
+                );
+                // One run, as a small cavity has: the scan of both at once.
+                let few = &vertices[..20];
+                let (lowest, highest) = VertexRuns::new(few).extent(few, up);
+                let scan = few
+                    .iter()
+                    .map(|v| up.dot(*v))
+                    .enumerate()
+                    .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+                let top = few.iter().fold(f64::NEG_INFINITY, |m, v| m.max(up.dot(*v)));
+                assert_eq!(
+                    (lowest, highest.to_bits()),
+                    (scan, top.to_bits()),
                     "up {up}"
                 );
             }

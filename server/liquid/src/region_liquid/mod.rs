@@ -168,16 +168,29 @@ impl RegionLiquid {
     }
 
     /// The regions' heights (each along its own liquid up, `up_local[r]`), outflow points
-    /// and the connection faces' low_ab and high_ab, seen from each side, at a new pose; what
-    /// was settled is stale.
-    pub(crate) fn derive_pose(&mut self, regions: &RegionTree, up_local: &[DVec3], pose: &Pose) {
+    /// (the mouth region's is `mouth_outflow`, local, found by the container) and the
+    /// connection faces' low_ab and high_ab, seen from each side, at a new pose; what was
+    /// settled is stale.
+    pub(crate) fn derive_pose(
+        &mut self,
+        regions: &RegionTree,
+        up_local: &[DVec3],
+        pose: &Pose,
+        mouth_outflow: DVec3,
+    ) {
         let y0 = pose.position.y;
+        let mouth = regions.root() as usize;
         for (r, region) in regions.regions().iter().enumerate() {
             let (lo, hi) = region.cavity.height_range(up_local[r]);
             let d = &mut self.derived[r];
             d.bottom_y = y0 + lo;
             d.top_y = y0 + hi;
-            d.outflow_world = pose.to_world(region.cavity.outflow_point(up_local[r]));
+            let outflow = if r == mouth {
+                mouth_outflow
+            } else {
+                region.cavity.outflow_point(up_local[r])
+            };
+            d.outflow_world = pose.to_world(outflow);
         }
         for c in 0..self.connection_range.len() {
             let connection = &regions.connections()[c];
