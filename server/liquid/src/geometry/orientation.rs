@@ -178,12 +178,16 @@ impl Orientation {
         if !self.flats.is_empty() || !(first.is_finite() || second.is_finite()) {
             return;
         }
-        // An unwanted rise stands below every face: each face costs it one comparison.
-        let [low, high] = [first, second].map(|r| if r.is_finite() { r } else { -1.0 });
         let (mut volume, mut pass) = (VolumePass::default(), Pass::new());
-        for s in &self.spans {
-            volume.span(s, low);
-            pass.span(s, high);
+        match (first.is_finite(), second.is_finite()) {
+            (true, true) => {
+                for s in &self.spans {
+                    volume.span(s, first);
+                    pass.span(s, second);
+                }
+            }
+            (true, false) => self.spans.iter().for_each(|s| volume.span(s, first)),
+            _ => self.spans.iter().for_each(|s| pass.span(s, second)),
         }
         let scale = self.inverse_length_squared;
         self.foreseen_volume = first
