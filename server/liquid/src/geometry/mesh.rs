@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use super::mesh_error::MeshError;
-use super::orientation::{Extent, Orientation, OrientationCache};
+use super::orientation::{Extent, FORESEEN, Orientation, OrientationCache};
 use super::primitives::{Mouth, Plane, Sphere};
 use super::vertex_runs::VertexRuns;
 
@@ -38,8 +38,10 @@ pub struct Cavity {
     pub(super) planes: Vec<Plane>,
     /// Each face's outward normal times its area, for the exact kernel.
     pub(super) area_vectors: Vec<DVec3>,
-    /// The vertices in runs, for convexity checks.
+    /// The vertices in runs, for convexity checks and the lowest vertex.
     pub(super) runs: VertexRuns,
+    /// The mouth's boundary loop in runs, for the outflow point.
+    pub(super) mouth_runs: VertexRuns,
     pub(super) facets: Vec<Facet>,
     pub(super) facet_faces: Vec<u32>,
     pub(super) volume: f64,
@@ -108,6 +110,7 @@ impl Cavity {
             check_convex(&vertices, &runs, &planes, &facets, &facet_faces, size)?;
         }
         let sphere = bounding_sphere(&vertices, (lo + hi) * 0.5);
+        let mouth_runs = VertexRuns::new(&mouth.boundary);
         let area_vectors = triangles
             .iter()
             .map(|tri| {
@@ -122,6 +125,7 @@ impl Cavity {
             planes,
             area_vectors,
             runs,
+            mouth_runs,
             facets,
             facet_faces,
             volume,
@@ -172,9 +176,18 @@ impl Cavity {
         (extent.lo, extent.hi)
     }
 
-    /// The lowest vertex along `up` (the first of those tied).
+    /// The lowest vertex along `up` (the first of those tied; the first vertex for a
+    /// non-finite `up`), as [`Cavity::extent`] finds it: the exact kernel's when it is
+    /// oriented along `up`, else from the runs of vertices reaching lowest; it neither needs
+    /// nor turns the kernel's orientation.
     pub fn lowest_vertex(&self, up: DVec3) -> DVec3 {
-        self.lowest_and_range(up).lowest
+        if !up.is_finite() {
+            return self.vertices[0];
+        }
+        if let Some(extent) = self.orientation.extent_if_prepared(up) {
+            return extent.lowest;
+        }
+        self.vertices[self.runs.lowest(&self.vertices, up).0]
     }
 
     /// [`Cavity::extent`], from the exact kernel's orientation when `up` is finite (which it
@@ -191,9 +204,22 @@ impl Cavity {
     /// orientation when the last query was along the same `up`, else after one pass over the
     /// mesh. The answer is a function of `up` alone, whichever way it was prepared.
     pub(super) fn along<R>(&self, up: DVec3, query: impl FnOnce(&Orientation) -> R) -> R {
+        self.along_foreseeing(up, |_| [f64::NAN; FORESEEN], query)
+    }
+
+    /// [`Cavity::along`], a pass that prepares measuring on its way at the rises `foresee`
+    /// finds from the extent (see `Orientation::prepare`).
+    pub(super) fn along_foreseeing<R>(
+        &self,
+        up: DVec3,
+        foresee: impl FnOnce(&Extent) -> [f64; FORESEEN],
+        query: impl FnOnce(&Orientation) -> R,
+    ) -> R {
         let prepare = |o: &mut Orientation| {
             let (vertices, triangles) = (&self.vertices, &self.triangles);
-            o.prepare(vertices, triangles, &self.area_vectors, self.extent(up), up);
+            let extent = self.extent(up);
+            let rises = foresee(&extent);
+            o.prepare(vertices, triangles, &self.area_vectors, extent, up, rises);
         };
         self.orientation.with(up, prepare, query)
     }
@@ -204,7 +230,9 @@ impl Cavity {
         self.orientation.passes()
     }
 
-    /// The height range along `up` and the lowest vertex, which the clipper uses as its origin.
+    /// The height range along `up` and the lowest vertex, which the clipper uses as its origin:
+    /// the first vertex of the lowest height and the highest, as a scan of every vertex finds
+    /// them, bit for bit, from the vertices' runs.
     pub(super) fn extent(&self, up: DVec3) -> Extent {
         if !up.is_finite() {
             return Extent {
@@ -213,20 +241,12 @@ impl Cavity {
                 lowest: self.vertices[0],
             };
         }
-        let mut extent = Extent {
-            lo: f64::INFINITY,
-            hi: f64::NEG_INFINITY,
-            lowest: self.vertices[0],
-        };
-        for v in &self.vertices {
-            let h = up.dot(*v);
-            if h < extent.lo {
-                extent.lo = h;
-                extent.lowest = *v;
-            }
-            extent.hi = extent.hi.max(h);
+        let ((lowest, lo), hi) = self.runs.extent(&self.vertices, up);
+        Extent {
+            lo,
+            hi,
+            lowest: self.vertices[lowest],
         }
-        extent
     }
 }
 

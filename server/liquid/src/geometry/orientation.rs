@@ -28,25 +28,42 @@ pub(super) struct Extent {
     pub lowest: DVec3,
 }
 
-/// One sloped face along one up direction, heights relative to the cavity's lowest vertex.
+/// One sloped face along one up direction, heights relative to the cavity's lowest vertex:
+/// 40 bytes, so that a streaming pass over 20,000 faces reads little more than the faces'
+/// heights. The coefficients of `φ` ([`coefficients`]) are found only for the faces a level
+/// cuts, where a pass needs them, not for every face of every orientation.
 #[derive(Clone, Copy, Debug, Default)]
 struct Span {
     y0: f64,
     y1: f64,
     y2: f64,
-    /// `1 / ((y1 − y0)(y2 − y0))` and `1 / ((y2 − y1)(y2 − y0))`; 0 where that part is empty
-    /// (never read there).
-    k_low: f64,
-    k_high: f64,
-    /// `φ` at `y1`, `(y1 − y0) / (y2 − y0)`: above `y1`, `φ` is this plus
-    /// `(h − y1)(2 (y2 − y1) − (h − y1)) · k_high`, a sum of non-negative terms that keeps a
-    /// small `φ` precise where `1 − (y2 − h)² · k_high` would cancel.
-    at_middle: f64,
     /// Area vector · up.
     u: f64,
     /// Area vector · (the face's lowest vertex − the cavity's lowest vertex): exactly 0 for a
     /// face through the lowest vertex, so small volumes keep their relative precision.
     w: f64,
+}
+
+/// `φ`'s coefficients for a face of sorted heights `y0 ≤ y1 ≤ y2` (`y0 < y2`):
+/// `k_low = 1 / ((y1 − y0)(y2 − y0))` and `k_high = 1 / ((y2 − y1)(y2 − y0))` (0 where that
+/// part is empty, never read there), and `φ` at `y1`, `at_middle = (y1 − y0) / (y2 − y0)`:
+/// above `y1`, `φ` is this plus `(h − y1)(2 (y2 − y1) − (h − y1)) · k_high`, a sum of
+/// non-negative terms that keeps a small `φ` precise where `1 − (y2 − h)² · k_high` would
+/// cancel. One division for the three where it cannot overflow.
+#[inline]
+fn coefficients(s: &Span) -> (f64, f64, f64) {
+    let (low, high, width) = (s.y1 - s.y0, s.y2 - s.y1, s.y2 - s.y0);
+    let product = low * high * width;
+    if product >= f64::MIN_POSITIVE {
+        let r = 1.0 / product;
+        (high * r, low * r, low * low * high * r)
+    } else if high > 0.0 && low > 0.0 {
+        (1.0 / (low * width), 1.0 / (high * width), low / width)
+    } else if low > 0.0 {
+        (1.0 / (low * width), 0.0, 1.0)
+    } else {
+        (0.0, 1.0 / (high * width), 0.0)
+    }
 }
 
 /// A horizontal face: `φ` steps from 0 to 1 at its height.
@@ -80,9 +97,18 @@ pub(super) struct Orientation {
     heights: Vec<f64>,
     spans: Vec<Span>,
     flats: Vec<Flat>,
+    /// What the pass that prepared the orientation measured on its way (see
+    /// [`Orientation::prepare`]), bit for bit: the volume below the first foreseen rise, and
+    /// `measure` at the second.
+    foreseen_volume: Option<(f64, f64)>,
+    foreseen: Option<(f64, Local)>,
     /// Orientations prepared into this cache so far.
     passes: u64,
 }
+
+/// Rises a pass that prepares an orientation can measure on its way: `V_m`'s (the volume
+/// only) and the level's first guess.
+pub(super) const FORESEEN: usize = 2;
 
 impl Orientation {
     fn prepared_for(&self, up: DVec3) -> bool {
@@ -90,7 +116,13 @@ impl Orientation {
     }
 
     /// Prepares for finite `up`: the extent, every vertex's height above the lowest and every
-    /// face's span. Reuses the buffers, so it allocates only while they grow.
+    /// face's span; then measures the volume below `foresee[0]` and everything below
+    /// `foresee[1]` (rises; those not finite are none) in one more loop over the spans, so
+    /// that the queries a new orientation is prepared for cost one loop, whose two sums run
+    /// side by side, instead of one each. A measure sums the horizontal faces first, then the
+    /// sloped ones in face order; that loop is done only where the orientation has no
+    /// horizontal face (any tilt off a face's normal), where it is that sum bit for bit.
+    /// Reuses the buffers, so it allocates only while they grow.
     pub fn prepare(
         &mut self,
         vertices: &[DVec3],
@@ -98,6 +130,7 @@ impl Orientation {
         area_vectors: &[DVec3],
         extent: Extent,
         up: DVec3,
+        foresee: [f64; FORESEEN],
     ) {
         let origin = extent.lowest;
         self.up = Some(up.to_array().map(f64::to_bits));
@@ -130,33 +163,46 @@ impl Orientation {
                 self.flats.push(Flat { y: y0, u, w });
                 continue;
             }
-            // The coefficients wait for the pass below, which does only the divisions, so that
-            // they overlap instead of each stalling its face's work.
-            self.spans.push(Span {
-                y0,
-                y1,
-                y2,
-                k_low: 0.0,
-                k_high: 0.0,
-                at_middle: 0.0,
-                u,
-                w,
-            });
+            self.spans.push(Span { y0, y1, y2, u, w });
         }
-        for s in &mut self.spans {
-            let (low, high, width) = (s.y1 - s.y0, s.y2 - s.y1, s.y2 - s.y0);
-            // One division for the three coefficients where it cannot overflow.
-            let product = low * high * width;
-            (s.k_low, s.k_high, s.at_middle) = if product >= f64::MIN_POSITIVE {
-                let r = 1.0 / product;
-                (high * r, low * r, low * low * high * r)
-            } else if high > 0.0 && low > 0.0 {
-                (1.0 / (low * width), 1.0 / (high * width), low / width)
-            } else if low > 0.0 {
-                (1.0 / (low * width), 0.0, 1.0)
-            } else {
-                (0.0, 1.0 / (high * width), 0.0)
-            };
+        self.foresee(foresee);
+    }
+
+    /// The loop of [`Orientation::prepare`] that measures at the foreseen rises. Its sums
+    /// are the only values carried from face to face (a volume's two and a measure's six),
+    /// so they stay in registers: each chain of additions costs its latency once per face,
+    /// and the two chains overlap.
+    fn foresee(&mut self, [first, second]: [f64; FORESEEN]) {
+        self.foreseen_volume = None;
+        self.foreseen = None;
+        if !self.flats.is_empty() || !(first.is_finite() || second.is_finite()) {
+            return;
+        }
+        let (mut volume, mut pass) = (VolumePass::default(), Pass::new());
+        match (first.is_finite(), second.is_finite()) {
+            (true, true) => {
+                for s in &self.spans {
+                    volume.span(s, first);
+                    pass.span(s, second);
+                }
+            }
+            (true, false) => self.spans.iter().for_each(|s| volume.span(s, first)),
+            _ => self.spans.iter().for_each(|s| pass.span(s, second)),
+        }
+        let scale = self.inverse_length_squared;
+        self.foreseen_volume = first
+            .is_finite()
+            .then(|| (first, pass_volume(volume.sw, volume.su, first, scale)));
+        self.foreseen = second
+            .is_finite()
+            .then(|| (second, pass.local(second, scale)));
+    }
+
+    /// `measure(rise).volume`, bit for bit.
+    pub fn volume_at(&self, rise: f64) -> f64 {
+        match self.foreseen_volume {
+            Some((r, volume)) if r.to_bits() == rise.to_bits() => volume,
+            _ => self.measure(rise).volume,
         }
     }
 
@@ -164,54 +210,145 @@ impl Orientation {
     /// faces, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
     /// `curvature` and `third` are that cubic's.
     pub fn measure(&self, rise: f64) -> Local {
-        // Σ φ w, Σ φ u and the first two derivatives of Σ φ u.
-        let (mut sw, mut su, mut du, mut ddu) = (0.0, 0.0, 0.0, 0.0);
-        let (mut floor, mut ceiling) = (0.0f64, f64::INFINITY);
+        if let Some((r, local)) = self.foreseen
+            && r.to_bits() == rise.to_bits()
+        {
+            return local;
+        }
+        let mut pass = Pass::new();
         for f in &self.flats {
-            if rise >= f.y {
-                sw += f.w;
-                su += f.u;
-                floor = max(floor, f.y);
-            } else {
-                ceiling = min(ceiling, f.y);
-            }
+            pass.flat(f, rise);
         }
         for s in &self.spans {
-            if rise < s.y0 {
-                ceiling = min(ceiling, s.y0);
-                continue;
-            }
-            if rise >= s.y2 {
-                sw += s.w;
-                su += s.u;
-                floor = max(floor, s.y2);
-            } else if rise < s.y1 {
-                (floor, ceiling) = (max(floor, s.y0), min(ceiling, s.y1));
-                let t = rise - s.y0;
-                let phi = t * t * s.k_low;
-                sw += phi * s.w;
-                su += phi * s.u;
-                du += 2.0 * t * s.k_low * s.u;
-                ddu += 2.0 * s.k_low * s.u;
-            } else {
-                (floor, ceiling) = (max(floor, s.y1), min(ceiling, s.y2));
-                let (t, width) = (rise - s.y1, s.y2 - s.y1);
-                let phi = s.at_middle + t * (2.0 * width - t) * s.k_high;
-                sw += phi * s.w;
-                su += phi * s.u;
-                du += 2.0 * (width - t) * s.k_high * s.u;
-                ddu -= 2.0 * s.k_high * s.u;
-            }
+            pass.span(s, rise);
         }
-        let scale = self.inverse_length_squared;
-        Local {
-            volume: (sw - rise * scale * su) / 3.0,
-            slope: -su * scale,
-            curvature: -du * scale,
-            third: -ddu * scale,
-            piece: (floor, ceiling),
+        pass.local(rise, self.inverse_length_squared)
+    }
+}
+
+/// One streaming pass at one rise: Σ φ w, Σ φ u and the first two derivatives of Σ φ u, and
+/// the piece around the rise, summed face by face in the order the faces are given.
+#[derive(Clone, Copy, Debug)]
+struct Pass {
+    sw: f64,
+    su: f64,
+    du: f64,
+    ddu: f64,
+    floor: f64,
+    ceiling: f64,
+}
+
+impl Pass {
+    fn new() -> Pass {
+        Pass {
+            sw: 0.0,
+            su: 0.0,
+            du: 0.0,
+            ddu: 0.0,
+            floor: 0.0,
+            ceiling: f64::INFINITY,
         }
     }
+
+    #[inline(always)]
+    fn flat(&mut self, f: &Flat, rise: f64) {
+        if rise >= f.y {
+            self.sw += f.w;
+            self.su += f.u;
+            self.floor = max(self.floor, f.y);
+        } else {
+            self.ceiling = min(self.ceiling, f.y);
+        }
+    }
+
+    #[inline(always)]
+    fn span(&mut self, s: &Span, rise: f64) {
+        if rise < s.y0 {
+            self.ceiling = min(self.ceiling, s.y0);
+            return;
+        }
+        if rise >= s.y2 {
+            self.sw += s.w;
+            self.su += s.u;
+            self.floor = max(self.floor, s.y2);
+        } else if rise < s.y1 {
+            (self.floor, self.ceiling) = (max(self.floor, s.y0), min(self.ceiling, s.y1));
+            let (t, k_low, phi) = lower(s, rise);
+            self.sw += phi * s.w;
+            self.su += phi * s.u;
+            self.du += 2.0 * t * k_low * s.u;
+            self.ddu += 2.0 * k_low * s.u;
+        } else {
+            (self.floor, self.ceiling) = (max(self.floor, s.y1), min(self.ceiling, s.y2));
+            let (t, width, k_high, phi) = upper(s, rise);
+            self.sw += phi * s.w;
+            self.su += phi * s.u;
+            self.du += 2.0 * (width - t) * k_high * s.u;
+            self.ddu -= 2.0 * k_high * s.u;
+        }
+    }
+
+    /// The volume below `rise` and its derivatives, `scale` being `1 / |up|²`.
+    fn local(&self, rise: f64, scale: f64) -> Local {
+        Local {
+            volume: pass_volume(self.sw, self.su, rise, scale),
+            slope: -self.su * scale,
+            curvature: -self.du * scale,
+            third: -self.ddu * scale,
+            piece: (self.floor, self.ceiling),
+        }
+    }
+}
+
+/// A [`Pass`] that sums only what the volume needs, Σ φ w and Σ φ u, with the same
+/// arithmetic.
+#[derive(Clone, Copy, Debug, Default)]
+struct VolumePass {
+    sw: f64,
+    su: f64,
+}
+
+impl VolumePass {
+    #[inline(always)]
+    fn span(&mut self, s: &Span, rise: f64) {
+        if rise < s.y0 {
+            return;
+        }
+        if rise >= s.y2 {
+            self.sw += s.w;
+            self.su += s.u;
+            return;
+        }
+        let phi = if rise < s.y1 {
+            lower(s, rise).2
+        } else {
+            upper(s, rise).3
+        };
+        self.sw += phi * s.w;
+        self.su += phi * s.u;
+    }
+}
+
+/// The volume below `rise` from a pass's sums.
+fn pass_volume(sw: f64, su: f64, rise: f64, scale: f64) -> f64 {
+    (sw - rise * scale * su) / 3.0
+}
+
+/// `φ` of a face cut below its middle height: `(t, k_low, φ)`, `t` the rise above `y0`.
+#[inline(always)]
+fn lower(s: &Span, rise: f64) -> (f64, f64, f64) {
+    let (k_low, _, _) = coefficients(s);
+    let t = rise - s.y0;
+    (t, k_low, t * t * k_low)
+}
+
+/// `φ` of a face cut above its middle height: `(t, y2 − y1, k_high, φ)`, `t` the rise above
+/// `y1`.
+#[inline(always)]
+fn upper(s: &Span, rise: f64) -> (f64, f64, f64, f64) {
+    let (_, k_high, at_middle) = coefficients(s);
+    let (t, width) = (rise - s.y1, s.y2 - s.y1);
+    (t, width, k_high, at_middle + t * (2.0 * width - t) * k_high)
 }
 
 /// The smaller and the larger of two finite numbers, by one comparison (`f64::min` and `max`
@@ -266,6 +403,12 @@ impl OrientationCache {
                 query(&private)
             }
         }
+    }
+
+    /// The extent along `up` if the cache holds that orientation (and is free).
+    pub fn extent_if_prepared(&self, up: DVec3) -> Option<Extent> {
+        let cached = self.0.try_lock().ok()?;
+        cached.prepared_for(up).then_some(cached.extent)
     }
 
     /// Orientations prepared into this cache so far.
