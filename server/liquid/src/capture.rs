@@ -208,6 +208,7 @@ pub(crate) fn advance_particles(
     // behind the rest of the list.
     flight.touched.sort_unstable_by(|a, b| b.cmp(a));
     report.particles_touched += flight.touched.len() as u64;
+    flight.preload_touched();
     let next = clock.next(physics.dt);
     let mut spilled = 0;
     for k in 0..flight.touched.len() {

@@ -106,6 +106,18 @@ impl Flight {
             .for_each_near(lo, hi, |i| candidates.push(i as u32));
     }
 
+    /// Reads what testing and removing each particle of the step's list reads first (its store
+    /// entries and its filing) in one tight loop of independent loads. In a large store the
+    /// particles a step tests are scattered, and each test is hundreds of instructions long,
+    /// so the cache misses of one particle's first reads would otherwise be waited for one
+    /// after another; here they overlap.
+    pub(crate) fn preload_touched(&self) {
+        let bits = self.touched.iter().fold(0, |bits, &i| {
+            bits ^ self.particles.read_lines(i as usize) ^ self.tracks.read_lines(i as usize)
+        });
+        std::hint::black_box(bits);
+    }
+
     /// Sets the bound on particles in flight; particles already beyond it stay in flight.
     pub(crate) fn set_max_particles(&mut self, max_particles: usize) {
         self.max_particles = max_particles;

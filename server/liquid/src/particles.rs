@@ -69,6 +69,22 @@ impl Particles {
         self.mix.clear();
     }
 
+    /// Reads particle `i`'s entry in each array and returns their bits mixed, for the caller
+    /// to keep: a loop of these over many particles brings in their cache lines together
+    /// (`Flight::preload_touched`). A 24-byte entry may straddle two lines: its first and last
+    /// words are read.
+    pub(crate) fn read_lines(&self, i: usize) -> u64 {
+        let (p0, v0) = (self.p0[i], self.v0[i]);
+        self.id[i]
+            ^ p0.x.to_bits()
+            ^ p0.z.to_bits()
+            ^ v0.x.to_bits()
+            ^ v0.z.to_bits()
+            ^ self.t0[i].to_bits()
+            ^ u64::from(self.origin[i])
+            ^ u64::from(self.mix[i])
+    }
+
     /// Eq. 2.1 in closed form: with constant g, Verlet integration is this parabola exactly.
     pub fn position_at(&self, i: usize, t: f64, gravity: DVec3) -> DVec3 {
         let age = t - self.t0[i];

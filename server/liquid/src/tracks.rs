@@ -129,6 +129,13 @@ impl Tracks {
         (filed.until, filed.lo, filed.hi) = (until, lo, hi);
     }
 
+    /// Reads particle `i`'s filing (where it is listed, until when) and returns its bits
+    /// mixed, for the caller to keep (`Flight::preload_touched`).
+    pub(crate) fn read_lines(&self, i: usize) -> u64 {
+        let filed = &self.filed[i];
+        u64::from(filed.list) ^ filed.until.to_bits()
+    }
+
     /// Until when particle `i`'s filed box holds (infinite when filed wide or for ever).
     pub(crate) fn filed_until(&self, i: usize) -> f64 {
         self.filed[i].until
