@@ -197,14 +197,19 @@ impl DueQueue {
         (queued.bucket != NONE).then_some(queued.step)
     }
 
-    /// Takes out every particle due in `step`, marks it tested in `step` and hands it to
-    /// `visit`. Steps come one after another: each call's step is the one after the last
-    /// call's.
-    pub(crate) fn take_due(&mut self, step: u64, mut visit: impl FnMut(usize)) {
+    /// Takes out every particle due in `step`, marks it tested in `step` and appends it to
+    /// `into`; returns how many. Steps come one after another: each call's step is the one
+    /// after the last call's.
+    pub(crate) fn take_due(&mut self, step: u64, into: &mut Vec<u32>) -> u64 {
         self.advance_to(step);
+        let first = into.len();
         let bucket = (step % WHEEL) as usize;
         let mut chunk = self.heads[bucket];
         self.heads[bucket] = NONE;
+        // Listed first, each record read as it is: the reads are independent, so in a large
+        // queue the misses of scattered records overlap, and the marking below finds them in
+        // cache instead of waiting on each in turn.
+        let mut bits = 0;
         while chunk != NONE {
             let Chunk {
                 particles,
@@ -212,13 +217,18 @@ impl DueQueue {
                 next,
             } = self.chunks[chunk as usize];
             for &i in &particles[..len as usize] {
-                let queued = &mut self.queued[i as usize];
-                (queued.bucket, queued.tested_in) = (NONE, step + 1);
-                visit(i as usize);
+                bits ^= self.queued[i as usize].step;
+                into.push(i);
             }
             self.release(chunk);
             chunk = next;
         }
+        std::hint::black_box(bits);
+        for &i in &into[first..] {
+            let queued = &mut self.queued[i as usize];
+            (queued.bucket, queued.tested_in) = (NONE, step + 1);
+        }
+        (into.len() - first) as u64
     }
 
     /// Turns the wheel on to the half turn holding `step`, sorting in what became near.
@@ -300,10 +310,15 @@ mod tests {
                 }
                 _ => {}
             }
-            queue.take_due(round, |i| {
-                let step = model[i].take().expect("took a particle not in the queue");
+            let mut taken = Vec::new();
+            queue.take_due(round, &mut taken);
+            for i in taken {
+                let step = model[i as usize]
+                    .take()
+                    .expect("took a particle not in the queue");
                 assert_eq!(step, round);
-            });
+                assert!(queue.is_tested(i as usize, round));
+            }
             for (i, due) in model.iter().enumerate() {
                 assert_eq!(queue.due(i), *due);
                 assert!(

@@ -365,17 +365,7 @@ fn path_box(path: &Parabola, to: f64) -> (DVec3, DVec3) {
 
 /// Takes the particles due by `clock`'s step into the step's list to test.
 pub(crate) fn take_due(flight: &mut Flight, clock: StepClock, report: &mut StepReport) {
-    let mut due = 0;
-    let Flight {
-        due: queue,
-        touched,
-        ..
-    } = flight;
-    queue.take_due(clock.step, |i| {
-        touched.push(i as u32);
-        due += 1;
-    });
-    report.particle_events_due += due;
+    report.particle_events_due += flight.due.take_due(clock.step, &mut flight.touched);
 }
 
 /// For every container that moved in this step: when its swept box leaves its skin (or it
