@@ -129,11 +129,14 @@ impl Tracks {
         (filed.until, filed.lo, filed.hi) = (until, lo, hi);
     }
 
-    /// Reads particle `i`'s filing (where it is listed, until when) and returns its bits
-    /// mixed, for the caller to keep (`Flight::preload_touched`).
+    /// Reads particle `i`'s filing (where it is listed, until when) and its neighbours' in its
+    /// list, which unfiling it rewrites, and returns their bits mixed, for the caller to keep
+    /// (`Flight::preload_touched`).
     pub(crate) fn read_lines(&self, i: usize) -> u64 {
         let filed = &self.filed[i];
-        u64::from(filed.list) ^ filed.until.to_bits()
+        let neighbour = |j: u32| self.filed.get(j as usize).map_or(0, |f| f.prev);
+        u64::from(filed.list ^ neighbour(filed.prev) ^ neighbour(filed.next))
+            ^ filed.until.to_bits()
     }
 
     /// Until when particle `i`'s filed box holds (infinite when filed wide or for ever).
