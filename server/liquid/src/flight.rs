@@ -20,6 +20,11 @@ use glam::DVec3;
 pub const MAX_PARTICLES: usize = 2_000_000;
 
 /// Which particles a step tests.
+/// From this many particles in flight on, a step reads its particles' entries ahead
+/// (`Flight::preload_touched`): about 2.5 MB of store, queue and filing, more than a core's
+/// own caches hold.
+const PRELOAD_FROM: usize = 16_384;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ParticleCheck {
     /// Those due in the step and those near a container that moved in it (the world's way).
@@ -110,8 +115,12 @@ impl Flight {
     /// entries and its filing) in one tight loop of independent loads. In a large store the
     /// particles a step tests are scattered, and each test is hundreds of instructions long,
     /// so the cache misses of one particle's first reads would otherwise be waited for one
-    /// after another; here they overlap.
+    /// after another; here they overlap. A smaller store stays in cache, and it would only
+    /// cost reads.
     pub(crate) fn preload_touched(&self) {
+        if self.particles.len() < PRELOAD_FROM {
+            return;
+        }
         let bits = self.touched.iter().fold(0, |bits, &i| {
             bits ^ self.particles.read_lines(i as usize) ^ self.tracks.read_lines(i as usize)
         });
