@@ -74,15 +74,22 @@ pub(crate) fn earliest_inside(
             n.dot(path.p) - d - inflate,
         )
     };
-    // The first round of `earliest_within`: each plane moves `t` on to where it holds.
+    // The first round of `earliest_within`: each plane moves `t` on to where it holds. A
+    // plane that holds at the point reached is passed over without its quadratic (rounding
+    // either way only ends it early, as below).
     let (from, until) = range;
     let mut t = from;
+    let mut at = path.at(t);
     let mut last_to_move = None;
-    for (k, plane) in planes.clone().enumerate() {
-        let (a, b, c) = quadratic(plane);
+    for (k, (n, d)) in planes.clone().enumerate() {
+        if n.dot(at) - d - inflate <= 0.0 {
+            continue;
+        }
+        let (a, b, c) = quadratic((n, d));
         let next = next_inside(a, b, c, t);
         if next > t {
             t = next;
+            at = path.at(t);
             last_to_move = Some(k);
             if t > until {
                 return t;
@@ -94,7 +101,6 @@ pub(crate) fn earliest_inside(
     };
     // Most paths are then inside the planes before the last that moved `t` too: checked at
     // the one point, not as quadratics again (rounding either way only ends it early).
-    let at = path.at(t);
     if planes
         .clone()
         .take(last_to_move)
