@@ -74,14 +74,19 @@ pub(crate) fn earliest_inside(
             n.dot(path.p) - d - inflate,
         )
     };
-    // The first round of `earliest_within`: each plane moves `t` on to where it holds. A
-    // plane that holds at the point reached is passed over without its quadratic (rounding
-    // either way only ends it early, as below).
+    // The rounds of `earliest_within`, each plane moving `t` on to where it holds, but a plane
+    // that holds at the point reached is passed over without its quadratic: most do, and
+    // rounding either way only ends the rounds early (never moves `t` on).
     let (from, until) = range;
+    let count = planes.clone().count();
     let mut t = from;
     let mut at = path.at(t);
-    let mut last_to_move = None;
-    for (k, (n, d)) in planes.clone().enumerate() {
+    let mut holding = 0;
+    for (n, d) in planes.cycle() {
+        if holding >= count {
+            break;
+        }
+        holding += 1;
         if n.dot(at) - d - inflate <= 0.0 {
             continue;
         }
@@ -89,27 +94,14 @@ pub(crate) fn earliest_inside(
         let next = next_inside(a, b, c, t);
         if next > t {
             t = next;
-            at = path.at(t);
-            last_to_move = Some(k);
             if t > until {
                 return t;
             }
+            at = path.at(t);
+            holding = 1;
         }
     }
-    let Some(last_to_move) = last_to_move else {
-        return t;
-    };
-    // Most paths are then inside the planes before the last that moved `t` too: checked at
-    // the one point, not as quadratics again (rounding either way only ends it early).
-    if planes
-        .clone()
-        .take(last_to_move)
-        .all(|(n, d)| n.dot(at) - d - inflate <= 0.0)
-    {
-        return t;
-    }
-    let count = planes.clone().count();
-    earliest_within(planes.map(quadratic), count, (t, until))
+    t
 }
 
 /// [`earliest_inside`] for the box `lo..hi` grown by `inflate` on every side: its planes'
