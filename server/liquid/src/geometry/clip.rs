@@ -28,7 +28,8 @@ impl Cavity {
             } else if h >= o.extent.hi {
                 self.volume
             } else {
-                o.volume_at(h - o.extent.lo).clamp(0.0, self.volume)
+                o.volume_at(&self.face_mesh(), h - o.extent.lo)
+                    .clamp(0.0, self.volume)
             }
         })
     }
@@ -44,7 +45,7 @@ impl Cavity {
             if h < o.extent.lo || h >= o.extent.hi {
                 0.0
             } else {
-                o.measure(h - o.extent.lo).slope.max(0.0)
+                o.measure(&self.face_mesh(), h - o.extent.lo).slope.max(0.0)
             }
         })
     }

@@ -40,7 +40,9 @@ impl Cavity {
             if v >= self.volume {
                 return hi;
             }
-            let rise = solve_level(v, hi - lo, self.volume, |rise| o.measure(rise));
+            let rise = solve_level(v, hi - lo, self.volume, |rise| {
+                o.measure(&self.face_mesh(), rise)
+            });
             lo + rise
         })
     }
@@ -104,7 +106,7 @@ impl Cavity {
 
 /// The `rtsafe` iteration for `V(rise) = v` on `(0, height)`, `measure` giving `V` and its
 /// derivatives at a rise above the lowest vertex.
-fn solve_level(v: f64, height: f64, volume: f64, measure: impl Fn(f64) -> Local) -> f64 {
+fn solve_level(v: f64, height: f64, volume: f64, mut measure: impl FnMut(f64) -> Local) -> f64 {
     let tolerance = LEVEL_TOLERANCE * height;
     let (mut a, mut b) = (0.0, height);
     let mut h = first_guess(v, height, volume);

@@ -6,8 +6,9 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
+use super::face_runs::FaceRuns;
 use super::mesh_error::MeshError;
-use super::orientation::{Extent, FORESEEN, Orientation, OrientationCache};
+use super::orientation::{Extent, FORESEEN, FaceMesh, Orientation, OrientationCache};
 use super::primitives::{Mouth, Plane, Sphere};
 use super::vertex_runs::VertexRuns;
 
@@ -40,6 +41,8 @@ pub struct Cavity {
     pub(super) area_vectors: Vec<DVec3>,
     /// The vertices in runs, for convexity checks and the lowest vertex.
     pub(super) runs: VertexRuns,
+    /// The faces in runs, for the exact kernel's passes.
+    pub(super) face_runs: FaceRuns,
     /// The mouth's boundary loop in runs, for the outflow point.
     pub(super) mouth_runs: VertexRuns,
     pub(super) facets: Vec<Facet>,
@@ -117,7 +120,8 @@ impl Cavity {
                 let [a, b, c] = tri.map(|i| vertices[i as usize]);
                 0.5 * (b - a).cross(c - a)
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let face_runs = FaceRuns::new(&vertices, &triangles, &area_vectors);
         Ok(Cavity {
             vertices,
             triangles,
@@ -125,6 +129,7 @@ impl Cavity {
             planes,
             area_vectors,
             runs,
+            face_runs,
             mouth_runs,
             facets,
             facet_faces,
@@ -203,7 +208,7 @@ impl Cavity {
     /// Runs `query` on the cavity prepared along finite `up` for the exact kernel: the cached
     /// orientation when the last query was along the same `up`, else after one pass over the
     /// mesh. The answer is a function of `up` alone, whichever way it was prepared.
-    pub(super) fn along<R>(&self, up: DVec3, query: impl FnOnce(&Orientation) -> R) -> R {
+    pub(super) fn along<R>(&self, up: DVec3, query: impl FnOnce(&mut Orientation) -> R) -> R {
         self.along_foreseeing(up, |_| [f64::NAN; FORESEEN], query)
     }
 
@@ -213,15 +218,24 @@ impl Cavity {
         &self,
         up: DVec3,
         foresee: impl FnOnce(&Extent) -> [f64; FORESEEN],
-        query: impl FnOnce(&Orientation) -> R,
+        query: impl FnOnce(&mut Orientation) -> R,
     ) -> R {
         let prepare = |o: &mut Orientation| {
-            let (vertices, triangles) = (&self.vertices, &self.triangles);
             let extent = self.extent(up);
             let rises = foresee(&extent);
-            o.prepare(vertices, triangles, &self.area_vectors, extent, up, rises);
+            o.prepare(&self.face_mesh(), extent, up, rises);
         };
         self.orientation.with(up, prepare, query)
+    }
+
+    /// The mesh as the exact kernel reads it.
+    pub(super) fn face_mesh(&self) -> FaceMesh<'_> {
+        FaceMesh {
+            vertices: &self.vertices,
+            triangles: &self.triangles,
+            area_vectors: &self.area_vectors,
+            runs: &self.face_runs,
+        }
     }
 
     /// How many times the exact kernel has prepared this cavity for a new orientation (one

@@ -14,13 +14,15 @@
 //! - [`regions`] and [`concave_shapes`]: concave cavities as trees of convex regions;
 //!   [`polygon_join`] joins their sections on one plane into one polygon (a joined surface).
 //! - `primitives` (planes, spheres, the mouth) and `mesh_error`: the values they share;
-//!   `vertex_runs`: the vertices in runs with spheres, for fast convexity checks.
+//!   `vertex_runs`: the vertices in runs with spheres, for fast convexity checks;
+//!   `face_runs`: the faces in runs with boxes and sums, for the exact kernel's passes.
 //!
 //! This file only declares and re-exports; the modules import each other directly, never
 //! through it, so that no import circle runs through the re-exports.
 
 mod clip;
 pub mod concave_shapes;
+mod face_runs;
 mod kernel;
 mod level;
 mod level_model;

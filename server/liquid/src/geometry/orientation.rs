@@ -12,12 +12,21 @@
 //! `(h − y0)² / ((y1 − y0)(y2 − y0))` up to `y1` and `1 − (y2 − h)² / ((y2 − y0)(y2 − y1))`
 //! above (evaluated without cancellation, see [`Span`]), a quadratic in `h` on each side, so
 //! `V(h)` is a piecewise cubic with breakpoints at the vertex heights. The section area follows from the clipped surface being closed:
-//! `A = −Σ φ m · up`. Horizontal faces are steps of `φ` (0 below, 1 from their height up), kept
-//! apart; vertices on the plane and non-convex cavities need no special case.
+//! `A = −Σ φ m · up`. Horizontal faces are steps of `φ` (0 below, 1 from their height up), a
+//! span that no level cuts; vertices on the plane and non-convex cavities need no special case.
+//!
+//! A pass goes over the faces' runs (`face_runs`): a run whose box lies wholly below the level
+//! adds its faces' sums at once (`φ = 1` for each), one wholly above adds nothing, and only
+//! the faces of the runs the level cuts are read one by one, their spans made the first time
+//! a pass reads them in this orientation. The sums are added run by run in run order, the
+//! faces of a cut run in face order: every pass at one rise adds the same terms in the same
+//! order, so the answers are a function of the orientation and the rise alone.
 
 use std::sync::Mutex;
 
 use glam::DVec3;
+
+use super::face_runs::{FaceRuns, RUN, RunAlong};
 
 /// Heights of a cavity along one `up`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -28,9 +37,9 @@ pub(super) struct Extent {
     pub lowest: DVec3,
 }
 
-/// One sloped face along one up direction, heights relative to the cavity's lowest vertex:
-/// 40 bytes, so that a streaming pass over 20,000 faces reads little more than the faces'
-/// heights. The coefficients of `φ` ([`coefficients`]) are found only for the faces a level
+/// One face along one up direction (horizontal where `y0 = y2`), heights relative to the
+/// cavity's lowest vertex: 40 bytes, so that a pass over the faces of the runs a level cuts
+/// reads little more than their heights. The coefficients of `φ` ([`coefficients`]) are found only for the faces a level
 /// cuts, where a pass needs them, not for every face of every orientation.
 #[derive(Clone, Copy, Debug, Default)]
 struct Span {
@@ -66,14 +75,6 @@ fn coefficients(s: &Span) -> (f64, f64, f64) {
     }
 }
 
-/// A horizontal face: `φ` steps from 0 to 1 at its height.
-#[derive(Clone, Copy, Debug, Default)]
-struct Flat {
-    y: f64,
-    u: f64,
-    w: f64,
-}
-
 /// The volume below a level and its derivatives along `h` (m³, m², m, 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Local {
@@ -87,7 +88,17 @@ pub(super) struct Local {
     pub piece: (f64, f64),
 }
 
-/// A cavity prepared along one up direction: one pass over the vertices and faces.
+/// A cavity's mesh as the exact kernel reads it.
+#[derive(Clone, Copy)]
+pub(super) struct FaceMesh<'a> {
+    pub vertices: &'a [DVec3],
+    pub triangles: &'a [[u32; 3]],
+    pub area_vectors: &'a [DVec3],
+    pub runs: &'a FaceRuns,
+}
+
+/// A cavity prepared along one up direction: one pass over the vertices and the runs of
+/// faces; the faces' spans are made run by run, only where a measure reads them.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Orientation {
     /// The direction prepared for, bit for bit; `None` before the first.
@@ -95,8 +106,10 @@ pub(super) struct Orientation {
     pub extent: Extent,
     inverse_length_squared: f64,
     heights: Vec<f64>,
+    runs: Vec<RunAlong>,
+    /// Each face's span (a horizontal face's has `y0 = y2`), valid in the runs made.
     spans: Vec<Span>,
-    flats: Vec<Flat>,
+    made: Vec<bool>,
     /// What the pass that prepared the orientation measured on its way (see
     /// [`Orientation::prepare`]), bit for bit: the volume below the first foreseen rise, and
     /// `measure` at the second.
@@ -116,21 +129,17 @@ impl Orientation {
     }
 
     /// Prepares for finite `up`: the extent, every vertex's height above the lowest and every
-    /// face's span; then measures the volume below `foresee[0]` and everything below
-    /// `foresee[1]` (rises; those not finite are none) in one more loop over the spans, so
-    /// that the queries a new orientation is prepared for cost one loop, whose two sums run
-    /// side by side, instead of one each. A measure sums the horizontal faces first, then the
-    /// sloped ones in face order; that loop is done only where the orientation has no
-    /// horizontal face (any tilt off a face's normal), where it is that sum bit for bit.
-    /// Reuses the buffers, so it allocates only while they grow.
+    /// run's bounds and sums; then measures the volume below `foresee[0]` and everything
+    /// below `foresee[1]` (rises; those not finite are none) in one sweep over the runs, so
+    /// that the queries a new orientation is prepared for cost one sweep, whose two sums run
+    /// side by side, and make the spans of the runs those rises cut only. Reuses the buffers,
+    /// so it allocates only while they grow.
     pub fn prepare(
         &mut self,
-        vertices: &[DVec3],
-        triangles: &[[u32; 3]],
-        area_vectors: &[DVec3],
+        mesh: &FaceMesh<'_>,
         extent: Extent,
         up: DVec3,
-        foresee: [f64; FORESEEN],
+        [first, second]: [f64; FORESEEN],
     ) {
         let origin = extent.lowest;
         self.up = Some(up.to_array().map(f64::to_bits));
@@ -139,10 +148,60 @@ impl Orientation {
         self.inverse_length_squared = 1.0 / up.length_squared();
         self.heights.clear();
         self.heights
-            .extend(vertices.iter().map(|v| up.dot(*v - origin)));
-        self.spans.clear();
-        self.flats.clear();
-        for (tri, m) in triangles.iter().zip(area_vectors) {
+            .extend(mesh.vertices.iter().map(|v| up.dot(*v - origin)));
+        self.runs.clear();
+        self.runs.extend(mesh.runs.along(up, origin));
+        self.made.clear();
+        self.made.resize(mesh.runs.len(), false);
+        self.spans.resize(mesh.triangles.len(), Span::default());
+        let (mut volume, mut pass) = (VolumePass::new(first), Pass::new(second));
+        match (first.is_finite(), second.is_finite()) {
+            (true, true) => self.sweep(mesh, up, &mut volume, &mut pass),
+            (true, false) => self.sweep(mesh, up, &mut volume, &mut Nothing),
+            (false, true) => self.sweep(mesh, up, &mut pass, &mut Nothing),
+            (false, false) => {}
+        }
+        let scale = self.inverse_length_squared;
+        self.foreseen_volume = first.is_finite().then(|| (first, volume.volume(scale)));
+        self.foreseen = second.is_finite().then(|| (second, pass.local(scale)));
+    }
+
+    /// The runs in order: each one wholly below or above a sum's rise in one step, the faces
+    /// of each one it cuts in face order (their spans made first if they are not yet). What
+    /// a sum adds depends on its rise alone, not on the other sum's.
+    #[inline(always)]
+    fn sweep(&mut self, mesh: &FaceMesh<'_>, up: DVec3, a: &mut impl Sum, b: &mut impl Sum) {
+        for k in 0..self.runs.len() {
+            let run = self.runs[k];
+            let (cut_a, cut_b) = (a.run(&run), b.run(&run));
+            if !(cut_a || cut_b) {
+                continue;
+            }
+            if !self.made[k] {
+                self.make_run(mesh, up, k);
+            }
+            let faces = k * RUN..((k + 1) * RUN).min(self.spans.len());
+            for s in &self.spans[faces] {
+                if cut_a {
+                    a.span(s);
+                }
+                if cut_b {
+                    b.span(s);
+                }
+            }
+        }
+    }
+
+    /// The spans of run `k`'s faces.
+    fn make_run(&mut self, mesh: &FaceMesh<'_>, up: DVec3, k: usize) {
+        self.made[k] = true;
+        let origin = self.extent.lowest;
+        let faces = k * RUN..((k + 1) * RUN).min(self.spans.len());
+        let (triangles, areas) = (
+            &mesh.triangles[faces.clone()],
+            &mesh.area_vectors[faces.clone()],
+        );
+        for ((tri, m), span) in triangles.iter().zip(areas).zip(&mut self.spans[faces]) {
             let [i0, i1, i2] = tri.map(|i| i as usize);
             let (a, b, c) = (self.heights[i0], self.heights[i1], self.heights[i2]);
             // Sorted by comparisons (the heights are finite), which compile without branches.
@@ -158,78 +217,69 @@ impl Orientation {
             } else {
                 i2
             };
-            let (u, w) = (m.dot(up), m.dot(vertices[lowest] - origin));
-            if y2 == y0 {
-                self.flats.push(Flat { y: y0, u, w });
-                continue;
-            }
-            self.spans.push(Span { y0, y1, y2, u, w });
+            let (u, w) = (m.dot(up), m.dot(mesh.vertices[lowest] - origin));
+            *span = Span { y0, y1, y2, u, w };
         }
-        self.foresee(foresee);
     }
 
-    /// The loop of [`Orientation::prepare`] that measures at the foreseen rises. Its sums
-    /// are the only values carried from face to face (a volume's two and a measure's six),
-    /// so they stay in registers: each chain of additions costs its latency once per face,
-    /// and the two chains overlap.
-    fn foresee(&mut self, [first, second]: [f64; FORESEEN]) {
-        self.foreseen_volume = None;
-        self.foreseen = None;
-        if !self.flats.is_empty() || !(first.is_finite() || second.is_finite()) {
-            return;
-        }
-        let (mut volume, mut pass) = (VolumePass::default(), Pass::new());
-        match (first.is_finite(), second.is_finite()) {
-            (true, true) => {
-                for s in &self.spans {
-                    volume.span(s, first);
-                    pass.span(s, second);
-                }
-            }
-            (true, false) => self.spans.iter().for_each(|s| volume.span(s, first)),
-            _ => self.spans.iter().for_each(|s| pass.span(s, second)),
-        }
-        let scale = self.inverse_length_squared;
-        self.foreseen_volume = first
-            .is_finite()
-            .then(|| (first, pass_volume(volume.sw, volume.su, first, scale)));
-        self.foreseen = second
-            .is_finite()
-            .then(|| (second, pass.local(second, scale)));
+    /// The direction prepared for.
+    fn up(&self) -> DVec3 {
+        DVec3::from_array(self.up.unwrap_or([0; 3]).map(f64::from_bits))
     }
 
     /// `measure(rise).volume`, bit for bit.
-    pub fn volume_at(&self, rise: f64) -> f64 {
+    pub fn volume_at(&mut self, mesh: &FaceMesh<'_>, rise: f64) -> f64 {
         match self.foreseen_volume {
             Some((r, volume)) if r.to_bits() == rise.to_bits() => volume,
-            _ => self.measure(rise).volume,
+            _ => {
+                let mut sum = VolumePass::new(rise);
+                self.sweep(mesh, self.up(), &mut sum, &mut Nothing);
+                sum.volume(self.inverse_length_squared)
+            }
         }
     }
 
-    /// The volume below `rise` above the lowest vertex, and its derivatives: one pass over the
-    /// faces, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
+    /// The volume below `rise` above the lowest vertex, and its derivatives: one sweep over
+    /// the runs, no clipping. Between two vertex heights the answer is a cubic in `rise`, and
     /// `curvature` and `third` are that cubic's.
-    pub fn measure(&self, rise: f64) -> Local {
+    pub fn measure(&mut self, mesh: &FaceMesh<'_>, rise: f64) -> Local {
         if let Some((r, local)) = self.foreseen
             && r.to_bits() == rise.to_bits()
         {
             return local;
         }
-        let mut pass = Pass::new();
-        for f in &self.flats {
-            pass.flat(f, rise);
-        }
-        for s in &self.spans {
-            pass.span(s, rise);
-        }
-        pass.local(rise, self.inverse_length_squared)
+        let mut pass = Pass::new(rise);
+        self.sweep(mesh, self.up(), &mut pass, &mut Nothing);
+        pass.local(self.inverse_length_squared)
     }
 }
 
+/// What a sweep sums at one rise: a run wholly below or above it at once (returning whether
+/// the rise cuts it instead), the faces of a run it cuts one by one.
+trait Sum {
+    fn run(&mut self, run: &RunAlong) -> bool;
+    fn span(&mut self, s: &Span);
+}
+
+/// No sum: a sweep that carries one.
+struct Nothing;
+
+impl Sum for Nothing {
+    #[inline(always)]
+    fn run(&mut self, _: &RunAlong) -> bool {
+        false
+    }
+
+    #[inline(always)]
+    fn span(&mut self, _: &Span) {}
+}
+
 /// One streaming pass at one rise: Σ φ w, Σ φ u and the first two derivatives of Σ φ u, and
-/// the piece around the rise, summed face by face in the order the faces are given.
+/// the piece around the rise (narrowed only by the faces of the runs it cuts and the bounds
+/// of the runs above: a piece within the true one), summed run by run.
 #[derive(Clone, Copy, Debug)]
 struct Pass {
+    rise: f64,
     sw: f64,
     su: f64,
     du: f64,
@@ -239,8 +289,9 @@ struct Pass {
 }
 
 impl Pass {
-    fn new() -> Pass {
+    fn new(rise: f64) -> Pass {
         Pass {
+            rise,
             sw: 0.0,
             su: 0.0,
             du: 0.0,
@@ -250,19 +301,37 @@ impl Pass {
         }
     }
 
+    /// The volume below the rise and its derivatives, `scale` being `1 / |up|²`.
+    fn local(&self, scale: f64) -> Local {
+        Local {
+            volume: pass_volume(self.sw, self.su, self.rise, scale),
+            slope: -self.su * scale,
+            curvature: -self.du * scale,
+            third: -self.ddu * scale,
+            piece: (self.floor, self.ceiling),
+        }
+    }
+}
+
+impl Sum for Pass {
     #[inline(always)]
-    fn flat(&mut self, f: &Flat, rise: f64) {
-        if rise >= f.y {
-            self.sw += f.w;
-            self.su += f.u;
-            self.floor = max(self.floor, f.y);
+    fn run(&mut self, run: &RunAlong) -> bool {
+        if self.rise >= run.hi {
+            self.sw += run.w;
+            self.su += run.u;
+            false
+        } else if self.rise < run.lo {
+            self.ceiling = min(self.ceiling, run.lo);
+            false
         } else {
-            self.ceiling = min(self.ceiling, f.y);
+            true
         }
     }
 
+    /// A horizontal face (`y0 = y2`) is a step: never cut.
     #[inline(always)]
-    fn span(&mut self, s: &Span, rise: f64) {
+    fn span(&mut self, s: &Span) {
+        let rise = self.rise;
         if rise < s.y0 {
             self.ceiling = min(self.ceiling, s.y0);
             return;
@@ -287,30 +356,46 @@ impl Pass {
             self.ddu -= 2.0 * k_high * s.u;
         }
     }
-
-    /// The volume below `rise` and its derivatives, `scale` being `1 / |up|²`.
-    fn local(&self, rise: f64, scale: f64) -> Local {
-        Local {
-            volume: pass_volume(self.sw, self.su, rise, scale),
-            slope: -self.su * scale,
-            curvature: -self.du * scale,
-            third: -self.ddu * scale,
-            piece: (self.floor, self.ceiling),
-        }
-    }
 }
 
 /// A [`Pass`] that sums only what the volume needs, Σ φ w and Σ φ u, with the same
 /// arithmetic.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct VolumePass {
+    rise: f64,
     sw: f64,
     su: f64,
 }
 
 impl VolumePass {
+    fn new(rise: f64) -> VolumePass {
+        VolumePass {
+            rise,
+            sw: 0.0,
+            su: 0.0,
+        }
+    }
+
+    fn volume(&self, scale: f64) -> f64 {
+        pass_volume(self.sw, self.su, self.rise, scale)
+    }
+}
+
+impl Sum for VolumePass {
     #[inline(always)]
-    fn span(&mut self, s: &Span, rise: f64) {
+    fn run(&mut self, run: &RunAlong) -> bool {
+        if self.rise >= run.hi {
+            self.sw += run.w;
+            self.su += run.u;
+            false
+        } else {
+            self.rise >= run.lo
+        }
+    }
+
+    #[inline(always)]
+    fn span(&mut self, s: &Span) {
+        let rise = self.rise;
         if rise < s.y0 {
             return;
         }
@@ -388,19 +473,19 @@ impl OrientationCache {
         &self,
         up: DVec3,
         prepare: impl FnOnce(&mut Orientation),
-        query: impl FnOnce(&Orientation) -> R,
+        query: impl FnOnce(&mut Orientation) -> R,
     ) -> R {
         match self.0.try_lock() {
             Ok(mut cached) => {
                 if !cached.prepared_for(up) {
                     prepare(&mut cached);
                 }
-                query(&cached)
+                query(&mut cached)
             }
             Err(_) => {
                 let mut private = Orientation::default();
                 prepare(&mut private);
-                query(&private)
+                query(&mut private)
             }
         }
     }

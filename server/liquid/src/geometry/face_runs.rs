@@ -1,0 +1,94 @@
+//! A cavity's faces in runs of consecutive indices, each with a box around its vertices and
+//! the sums its faces add to the exact kernel when a level lies wholly above them, so that a
+//! pass over the mesh at one level (`orientation`) adds a run below the level and skips a run
+//! above it in a few operations, and reads the faces of the runs the level cuts only. Owns the
+//! runs only; what a face adds is `orientation`'s.
+
+use glam::DVec3;
+
+/// Faces per run.
+pub(super) const RUN: usize = 32;
+
+/// A run's box is widened by this fraction of its distance from the origin and of the
+/// cavity's lowest vertex's: far beyond the rounding of any height computed in it (a few
+/// ulps), so a run counted wholly below (above) a level holds no face whose computed heights
+/// are not below (above) it.
+const ROUNDING_SLACK: f64 = 1e-12;
+
+#[derive(Clone, Debug, Default)]
+pub(super) struct FaceRuns {
+    runs: Vec<FaceRun>,
+}
+
+/// One run's box (centre, half extents, `|centre| + |half|`) and its faces' sums: `Σ m` and
+/// `Σ m · (a − centre)`, `m` a face's area vector and `a` its first vertex.
+#[derive(Clone, Copy, Debug)]
+struct FaceRun {
+    center: DVec3,
+    half: DVec3,
+    reach_of_rounding: f64,
+    area_sum: DVec3,
+    offset: f64,
+}
+
+/// One run along one up direction, heights relative to the cavity's lowest vertex: bounds
+/// on its vertices' computed heights, and what its faces add wholly below a level, `Σ m · up`
+/// and `Σ m · (a − lowest)` (`m · (a − lowest)` is the same for every point `a` of a face).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct RunAlong {
+    pub lo: f64,
+    pub hi: f64,
+    pub u: f64,
+    pub w: f64,
+}
+
+impl FaceRuns {
+    pub fn new(vertices: &[DVec3], triangles: &[[u32; 3]], area_vectors: &[DVec3]) -> FaceRuns {
+        let runs = triangles
+            .chunks(RUN)
+            .zip(area_vectors.chunks(RUN))
+            .map(|(faces, areas)| {
+                let corners = || faces.iter().flatten().map(|&i| vertices[i as usize]);
+                let lo = corners().fold(DVec3::INFINITY, DVec3::min);
+                let hi = corners().fold(DVec3::NEG_INFINITY, DVec3::max);
+                let center = 0.5 * (lo + hi);
+                let half = corners().fold(DVec3::ZERO, |h, v| h.max((v - center).abs()));
+                let area_sum = areas.iter().copied().sum::<DVec3>();
+                let offset = faces
+                    .iter()
+                    .zip(areas)
+                    .map(|(tri, m)| m.dot(vertices[tri[0] as usize] - center))
+                    .sum();
+                FaceRun {
+                    center,
+                    half,
+                    reach_of_rounding: center.length() + half.length(),
+                    area_sum,
+                    offset,
+                }
+            })
+            .collect();
+        FaceRuns { runs }
+    }
+
+    pub fn len(&self) -> usize {
+        self.runs.len()
+    }
+
+    /// Every run along finite `up`, heights above `lowest` (a vertex of the cavity).
+    pub fn along(&self, up: DVec3, lowest: DVec3) -> impl Iterator<Item = RunAlong> + '_ {
+        let (abs_up, length) = (up.abs(), up.length());
+        let lowest_reach = lowest.length();
+        self.runs.iter().map(move |r| {
+            let center = up.dot(r.center - lowest);
+            let reach = abs_up.dot(r.half) * 1.01
+                + length * ROUNDING_SLACK * (r.reach_of_rounding + lowest_reach);
+            RunAlong {
+                lo: center - reach,
+                hi: center + reach,
+                u: r.area_sum.dot(up),
+                w: r.offset + r.area_sum.dot(r.center - lowest),
+            }
+        })
+    }
+}
