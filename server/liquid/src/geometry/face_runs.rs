@@ -92,3 +92,49 @@ impl FaceRuns {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::lathe;
+    use glam::DQuat;
+
+    /// Directions tilted every way, exactly upright and upside down among them.
+    fn directions() -> impl Iterator<Item = DVec3> {
+        (0..60).map(|k| {
+            let (a, b) = (0.11 * k as f64, 0.37 * k as f64);
+            DQuat::from_euler(glam::EulerRot::XZY, a, b, 0.0) * DVec3::Y * (1.0 + 0.1 * b.sin())
+        })
+    }
+
+    /// A fine cup far from the origin: every face's heights, as the kernel computes them,
+    /// lie within its run's bounds, and a run's sums are its faces' within rounding.
+    #[test]
+    fn a_runs_bounds_hold_its_faces_heights_and_its_sums_are_its_faces() {
+        let cup = lathe(&[(0.035, 0.0), (0.04, 0.03), (0.043, 0.1)], 300).unwrap();
+        let shift = DVec3::new(3.0, -2.0, 5.0);
+        let vertices: Vec<DVec3> = cup.vertices.iter().map(|v| *v + shift).collect();
+        let runs = FaceRuns::new(&vertices, &cup.triangles, &cup.area_vectors);
+        assert_eq!(runs.len(), cup.triangles.len().div_ceil(RUN));
+        for up in directions() {
+            let lowest = vertices[(up.x.abs() * 1e3) as usize % vertices.len()];
+            let height = |i: u32| up.dot(vertices[i as usize] - lowest);
+            for (k, run) in runs.along(up, lowest).enumerate() {
+                let faces = k * RUN..((k + 1) * RUN).min(cup.triangles.len());
+                let (mut u, mut w) = (0.0, 0.0);
+                for f in faces {
+                    let tri = cup.triangles[f];
+                    for h in tri.map(height) {
+                        assert!(run.lo <= h && h <= run.hi, "run {k} along {up}: {h}");
+                    }
+                    let m = cup.area_vectors[f];
+                    u += m.dot(up);
+                    w += m.dot(vertices[tri[0] as usize] - lowest);
+                }
+                let scale = 1e-12 * (1.0 + w.abs());
+                assert!((run.u - u).abs() <= 1e-12, "run {k} along {up}");
+                assert!((run.w - w).abs() <= scale, "run {k} along {up}");
+            }
+        }
+    }
+}
