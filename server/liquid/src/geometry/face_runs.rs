@@ -6,8 +6,8 @@
 
 use glam::DVec3;
 
-/// Faces per run.
-pub(super) const RUN: usize = 32;
+/// Faces per run: a 20,000-face cup is swept in 313 runs, a 48-face cup in one.
+pub(super) const RUN: usize = 64;
 
 /// A run's box is widened by this fraction of its distance from the origin and of the
 /// cavity's lowest vertex's: far beyond the rounding of any height computed in it (a few
