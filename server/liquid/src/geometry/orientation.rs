@@ -180,14 +180,15 @@ impl Orientation {
             if !self.made[k] {
                 self.make_run(mesh, up, k);
             }
-            let faces = k * RUN..((k + 1) * RUN).min(self.spans.len());
-            for s in &self.spans[faces] {
-                if cut_a {
+            let spans = &self.spans[k * RUN..((k + 1) * RUN).min(self.spans.len())];
+            // One loop per choice, so that a face costs no test of which sums it goes to.
+            match (cut_a, cut_b) {
+                (true, true) => spans.iter().for_each(|s| {
                     a.span(s);
-                }
-                if cut_b {
                     b.span(s);
-                }
+                }),
+                (true, false) => spans.iter().for_each(|s| a.span(s)),
+                _ => spans.iter().for_each(|s| b.span(s)),
             }
         }
     }
