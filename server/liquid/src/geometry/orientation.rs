@@ -205,19 +205,17 @@ impl Orientation {
         for ((tri, m), span) in triangles.iter().zip(areas).zip(&mut self.spans[faces]) {
             let [i0, i1, i2] = tri.map(|i| i as usize);
             let (a, b, c) = (self.heights[i0], self.heights[i1], self.heights[i2]);
-            // Sorted by comparisons (the heights are finite), which compile without branches.
-            let (low_ab, high_ab) = if a < b { (a, b) } else { (b, a) };
-            let y0 = if low_ab < c { low_ab } else { c };
+            // Sorted by comparisons (the heights are finite), which compile without branches;
+            // the lowest corner comes along, the first of tied ones.
+            let (low_ab, high_ab, low_ab_at) = if b < a { (b, a, i1) } else { (a, b, i0) };
+            let (y0, lowest) = if c < low_ab {
+                (c, i2)
+            } else {
+                (low_ab, low_ab_at)
+            };
             let y2 = if high_ab > c { high_ab } else { c };
             let below_c = if high_ab < c { high_ab } else { c };
             let y1 = if low_ab > below_c { low_ab } else { below_c };
-            let lowest = if a == y0 {
-                i0
-            } else if b == y0 {
-                i1
-            } else {
-                i2
-            };
             let (u, w) = (m.dot(up), m.dot(mesh.vertices[lowest] - origin));
             *span = Span { y0, y1, y2, u, w };
         }
