@@ -177,8 +177,17 @@ impl Orientation {
             if !(cut_a || cut_b) {
                 continue;
             }
+            // A run made now is summed as it is made, its spans not read back.
             if !self.made[k] {
-                self.make_run(mesh, up, k);
+                match (cut_a, cut_b) {
+                    (true, true) => self.make_run(mesh, up, k, |s| {
+                        a.span(s);
+                        b.span(s);
+                    }),
+                    (true, false) => self.make_run(mesh, up, k, |s| a.span(s)),
+                    _ => self.make_run(mesh, up, k, |s| b.span(s)),
+                }
+                continue;
             }
             let spans = &self.spans[k * RUN..((k + 1) * RUN).min(self.spans.len())];
             // One loop per choice, so that a face costs no test of which sums it goes to.
@@ -193,8 +202,9 @@ impl Orientation {
         }
     }
 
-    /// The spans of run `k`'s faces.
-    fn make_run(&mut self, mesh: &FaceMesh<'_>, up: DVec3, k: usize) {
+    /// The spans of run `k`'s faces, each handed to `sum` as it is made.
+    #[inline(always)]
+    fn make_run(&mut self, mesh: &FaceMesh<'_>, up: DVec3, k: usize, mut sum: impl FnMut(&Span)) {
         self.made[k] = true;
         let origin = self.extent.lowest;
         let faces = k * RUN..((k + 1) * RUN).min(self.spans.len());
@@ -218,6 +228,7 @@ impl Orientation {
             let y1 = if low_ab > below_c { low_ab } else { below_c };
             let (u, w) = (m.dot(up), m.dot(mesh.vertices[lowest] - origin));
             *span = Span { y0, y1, y2, u, w };
+            sum(span);
         }
     }
 
