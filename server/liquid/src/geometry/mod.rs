@@ -5,7 +5,7 @@
 //! - [`clip`]: clipping the cavity by a half-space (the reference volume and section area,
 //!   the section polygon) and a segment by the faces (capture, 2.2.1).
 //! - [`orientation`]: the exact kernel along one up direction: one pass prepares it, then the
-//!   volume below any level (2.4) and its derivatives stream over the faces without clipping.
+//!   volume below any level (2.4) and its derivatives sweep the runs of faces without clipping.
 //! - [`level`]: the level for a volume (2.3), the outflow point (2.2) and the maximum volume.
 //! - [`shapes`]: built-in containers.
 //! - [`level_model`]: [`LevelModel`], the choice between the exact kernel and a table;
