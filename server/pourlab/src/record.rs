@@ -67,7 +67,9 @@ pub const MODEL_CHANGES: &[(u32, &str)] = &[
         5,
         "a source's emission jitter draws its normals by the ziggurat instead of Box-Muller \
          (issue 13): the same normal distribution, another random stream, so a tap's particles \
-         fall on other paths",
+         fall on other paths; the exact kernel sums a mesh's faces in runs of 64 at once where \
+         a level lies wholly above or below a run (levels, V_m and section areas move in their \
+         last bits)",
     ),
 ];
 
