@@ -62,6 +62,10 @@ pub(crate) struct Flight {
     pub candidates: Vec<u32>,
     /// The moving containers' skins, which bound the events of the particles near them.
     pub skins: Skins,
+    /// By container and region, the plane that last decided when a new path can enter the
+    /// region (`scheduling` begins the next path's rounds there): only where the rounds
+    /// begin, so any value gives the same answer.
+    pub deciding_planes: Vec<Vec<u32>>,
     /// Particles from this index on were spawned since the last scheduling.
     pub unscheduled_from: usize,
 }
@@ -85,6 +89,7 @@ impl Flight {
             touched: Vec::with_capacity(1024),
             candidates: Vec::with_capacity(1024),
             skins: Skins::default(),
+            deciding_planes: Vec::new(),
             unscheduled_from: 0,
         }
     }

@@ -59,52 +59,59 @@ fn next_inside(a: f64, b: f64, c: f64, from: f64) -> f64 {
 
 /// The earliest τ ≥ `from` at which the parabola is inside every half-space `n · x ≤ d + inflate`
 /// of `planes` (normal, offset), or infinity; or any τ beyond `until` once the answer is known to
-/// lie beyond it. Each plane can move the answer on past at most two of its roots, so this ends
-/// after at most 2·planes + 1 rounds.
-pub(crate) fn earliest_inside(
+/// lie beyond it; and the plane that last moved the answer on (`first` when none did). Each
+/// plane can move the answer on past at most two of its roots, so this ends after at most
+/// 2·planes + 1 rounds. The rounds begin at plane `first` (any index: one past the planes
+/// begins at the first).
+/// Where the answer is is the same from any plane; begun at the plane that will decide it, the
+/// rounds end one pass over the others later (begun elsewhere, the planes before the deciding
+/// one are passed once before it and once after). A stream of particles meets a container's
+/// region through the same plane particle after particle, so the caller keeps that plane.
+pub(crate) fn earliest_inside_from(
     path: &Parabola,
-    planes: impl Iterator<Item = (DVec3, f64)> + Clone,
+    planes: &[(DVec3, f64)],
+    first: usize,
     inflate: f64,
     range: (f64, f64),
-) -> f64 {
-    let quadratic = |(n, d): (DVec3, f64)| {
-        (
-            0.5 * n.dot(path.g),
-            n.dot(path.v),
-            n.dot(path.p) - d - inflate,
-        )
-    };
+) -> (f64, usize) {
     // The rounds of `earliest_within`, each plane moving `t` on to where it holds, but a plane
     // that holds at the point reached is passed over without its quadratic: most do, and
     // rounding either way only ends the rounds early (never moves `t` on).
     let (from, until) = range;
-    let count = planes.clone().count();
+    let count = planes.len();
     let mut t = from;
     let mut at = path.at(t);
     let mut holding = 0;
-    for (n, d) in planes.cycle() {
-        if holding >= count {
-            break;
-        }
+    let mut k = if first < count { first } else { 0 };
+    let mut decided = first;
+    while holding < count {
+        let (n, d) = planes[k];
+        let plane = k;
+        k = if k + 1 == count { 0 } else { k + 1 };
         holding += 1;
         if n.dot(at) - d - inflate <= 0.0 {
             continue;
         }
-        let (a, b, c) = quadratic((n, d));
-        let next = next_inside(a, b, c, t);
+        let next = next_inside(
+            0.5 * n.dot(path.g),
+            n.dot(path.v),
+            n.dot(path.p) - d - inflate,
+            t,
+        );
         if next > t {
             t = next;
+            decided = plane;
             if t > until {
-                return t;
+                return (t, decided);
             }
             at = path.at(t);
             holding = 1;
         }
     }
-    t
+    (t, decided)
 }
 
-/// [`earliest_inside`] for the box `lo..hi` grown by `inflate` on every side: its planes'
+/// [`earliest_inside_from`] for the box `lo..hi` grown by `inflate` on every side: its planes'
 /// quadratics read straight off the path's coordinates.
 pub(crate) fn earliest_inside_box(
     path: &Parabola,
@@ -169,7 +176,7 @@ pub(crate) fn leaves_column(path: &Parabola, reach: f64) -> f64 {
 }
 
 /// The earliest τ ≥ `from` at which the parabola is in the half-space `n · x ≤ d + inflate`
-/// (one plane of [`earliest_inside`], without its rounds), or infinity.
+/// (one plane of [`earliest_inside_from`], without its rounds), or infinity.
 #[inline]
 pub(crate) fn earliest_below(
     path: &Parabola,
@@ -244,6 +251,16 @@ pub(crate) fn step_of(t: f64, from: u64, start: f64, dt: f64) -> u64 {
 mod tests {
     use super::*;
 
+    /// [`earliest_inside_from`] begun at the first plane.
+    fn earliest_inside(
+        path: &Parabola,
+        planes: &[(DVec3, f64)],
+        inflate: f64,
+        range: (f64, f64),
+    ) -> f64 {
+        earliest_inside_from(path, planes, 0, inflate, range).0
+    }
+
     /// Brute force: the first sample time at which the parabola is inside all planes.
     fn sampled(path: &Parabola, planes: &[(DVec3, f64)], until: f64, samples: usize) -> f64 {
         (0..=samples)
@@ -291,7 +308,7 @@ mod tests {
                 DVec3::new(next(), next(), next()) * 0.5,
                 0.1 + next().abs() * 0.2,
             );
-            let exact = earliest_inside(&path, planes.iter().copied(), 0.0, (0.0, f64::INFINITY));
+            let exact = earliest_inside(&path, &planes, 0.0, (0.0, f64::INFINITY));
             let samples = 20_000;
             let found = sampled(&path, &planes, 1.0, samples);
             assert!(
@@ -317,6 +334,42 @@ mod tests {
     }
 
     #[test]
+    fn begun_at_any_plane_the_time_is_the_same_and_its_deciding_plane_is_on_it() {
+        let mut next = centred_uniform(17);
+        let mut moved = 0;
+        for _ in 0..2_000 {
+            let path = random_path(&mut next);
+            let planes = cube(
+                DVec3::new(next(), next(), next()) * 0.5,
+                0.1 + next().abs() * 0.2,
+            );
+            let (t, decided) = earliest_inside_from(&path, &planes, 0, 0.0, (0.0, 3.0));
+            for first in 1..=planes.len() {
+                let (from_here, _) = earliest_inside_from(&path, &planes, first, 0.0, (0.0, 3.0));
+                // Beyond the range, any time beyond it.
+                let beyond = t > 3.0 && from_here > 3.0;
+                assert!(
+                    beyond || from_here == t || (from_here - t).abs() <= 1e-12 * (1.0 + t.abs()),
+                    "{from_here} begun at {first}, {t} at 0: {path:?}"
+                );
+            }
+            if t > 0.0 && t <= 3.0 {
+                moved += 1;
+                // The time is where the path meets the deciding plane.
+                let (n, d) = planes[decided];
+                let off = n.dot(path.at(t)) - d;
+                assert!(
+                    off.abs() <= 1e-9,
+                    "{off} off plane {decided} at {t}: {path:?}"
+                );
+                let (again, _) = earliest_inside_from(&path, &planes, decided, 0.0, (0.0, 3.0));
+                assert_eq!(again.to_bits(), t.to_bits(), "{path:?}");
+            }
+        }
+        assert!(moved > 100, "only {moved} paths entered later");
+    }
+
+    #[test]
     fn a_box_is_its_six_planes() {
         let mut next = centred_uniform(5);
         let mut entered = 0;
@@ -335,7 +388,7 @@ mod tests {
                 (DVec3::NEG_Y, -lo.y),
                 (DVec3::NEG_Z, -lo.z),
             ];
-            let by_planes = earliest_inside(&path, planes.into_iter(), inflate, (0.0, 3.0));
+            let by_planes = earliest_inside(&path, &planes, inflate, (0.0, 3.0));
             let by_box = earliest_inside_box(&path, (lo, hi), inflate, (0.0, 3.0));
             assert_eq!(by_planes.to_bits(), by_box.to_bits(), "{path:?}");
             entered += usize::from(by_box < 3.0);
@@ -353,10 +406,10 @@ mod tests {
             g: DVec3::new(0.0, -10.0, 0.0),
         };
         let slab = [(DVec3::Y, 1.1), (-DVec3::Y, -1.0)];
-        let first = earliest_inside(&path, slab.iter().copied(), 0.0, (0.0, f64::INFINITY));
+        let first = earliest_inside(&path, &slab, 0.0, (0.0, f64::INFINITY));
         assert!((path.at(first).y - 1.0).abs() < 1e-12, "{first}");
         // After the apex (0.5 s, 1.25 m) it comes down through y = 1.1.
-        let again = earliest_inside(&path, slab.iter().copied(), 0.0, (0.5, f64::INFINITY));
+        let again = earliest_inside(&path, &slab, 0.0, (0.5, f64::INFINITY));
         assert!(
             (path.at(again).y - 1.1).abs() < 1e-12 && again > 0.5,
             "{again}"
@@ -394,7 +447,7 @@ mod tests {
         assert!((leaves_column(&tilted, 0.1) - 0.2f64.sqrt()).abs() < 1e-12);
         let plane = (DVec3::Y, -1.0);
         let landing = earliest_below(&path, plane, 0.0, 0.0);
-        let by_rounds = earliest_inside(&path, std::iter::once(plane), 0.0, (0.0, f64::INFINITY));
+        let by_rounds = earliest_inside(&path, &[plane], 0.0, (0.0, f64::INFINITY));
         assert_eq!(landing.to_bits(), by_rounds.to_bits());
         let (lo, hi) = range_along(&path, DVec3::Y, 0.0, 1.0);
         assert!((lo + 4.905).abs() < 1e-12 && hi == 0.0, "{lo} {hi}");

@@ -36,7 +36,7 @@ use crate::flight::Flight;
 use crate::hull::Hull;
 use crate::moved_candidates::Skin;
 use crate::parabola_reach::{
-    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, ground_plane_range,
+    NEVER, Parabola, earliest_below, earliest_inside_box, earliest_inside_from, ground_plane_range,
     leaves_column, range_along, step_of,
 };
 use crate::physics::Physics;
@@ -142,9 +142,11 @@ fn step_entering_box(
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
 /// `container`'s regions at its current pose, or any step from `bound` on when it cannot
 /// before `bound`. The container's enclosing box is tried first: most paths never enter it.
+/// `deciding` holds, by region, the plane that decided the last path's time there: a stream
+/// meets a region through the same plane path after path, and the rounds begun at that plane
+/// end after one pass over the others (the same time from any plane).
 fn step_reaching(
-    container: &Container,
-    hull: &Hull,
+    (container, hull, deciding): (&Container, &Hull, &mut Vec<u32>),
     path: &Parabola,
     t: f64,
     clock: StepClock,
@@ -179,14 +181,19 @@ fn step_reaching(
         }
     };
     let inflate = inflate + ROUNDING * size(local.p);
+    if deciding.len() < hull.regions() {
+        deciding.resize(hull.regions(), 0);
+    }
     let mut first = NEVER;
-    for r in 0..hull.regions() {
-        let tau = earliest_inside(
+    for (r, plane) in deciding.iter_mut().enumerate().take(hull.regions()) {
+        let (tau, decided) = earliest_inside_from(
             &local,
-            hull.region(r).iter().copied(),
+            hull.region(r),
+            *plane as usize,
             inflate,
             (enters_box, until),
         );
+        *plane = decided as u32;
         first = first.min(step_at(tau));
     }
     first
@@ -276,12 +283,17 @@ pub(crate) fn schedule(
     }
     // Nothing comes before the step it is due in already.
     if due > clock.step {
+        if flight.deciding_planes.len() < containers.len() {
+            flight
+                .deciding_planes
+                .resize_with(containers.len(), Vec::new);
+        }
         let skins = &flight.skins;
+        let deciding_planes = &mut flight.deciding_planes;
         let mut reach = |c: usize| {
             if !skins.has_skin(c) {
                 due = due.min(step_reaching(
-                    &containers[c],
-                    &hulls[c],
+                    (&containers[c], &hulls[c], &mut deciding_planes[c]),
                     &path,
                     t,
                     clock,
