@@ -74,9 +74,10 @@ pub(crate) fn earliest_inside_from(
     inflate: f64,
     range: (f64, f64),
 ) -> (f64, usize) {
-    // The rounds of `earliest_within`, each plane moving `t` on to where it holds, but a plane
-    // that holds at the point reached is passed over without its quadratic: most do, and
-    // rounding either way only ends the rounds early (never moves `t` on).
+    // Round and round the planes, each moving `t` on to where it holds, until every plane since
+    // the last that moved it holds it; but a plane that holds at the point reached is passed
+    // over without its quadratic: most do, and rounding either way only ends the rounds early
+    // (never moves `t` on).
     let (from, until) = range;
     let count = planes.len();
     let mut t = from;
@@ -111,47 +112,50 @@ pub(crate) fn earliest_inside_from(
     (t, decided)
 }
 
-/// [`earliest_inside_from`] for the box `lo..hi` grown by `inflate` on every side: its planes'
-/// quadratics read straight off the path's coordinates.
+/// [`earliest_inside_from`] for the box `lo..hi` grown by `inflate` on every side, its planes
+/// taken in the order high x, y, z, then low x, y, z: each plane's check at the point reached
+/// and its quadratic read straight off the path's coordinates.
 pub(crate) fn earliest_inside_box(
     path: &Parabola,
     (lo, hi): (DVec3, DVec3),
     inflate: f64,
-    range: (f64, f64),
+    (from, until): (f64, f64),
 ) -> f64 {
     let (g, v, p) = (path.g.to_array(), path.v.to_array(), path.p.to_array());
     let (lo, hi) = (lo.to_array(), hi.to_array());
-    let mut quadratics = [(0.0, 0.0, 0.0); 6];
-    for k in 0..3 {
-        quadratics[k] = (0.5 * g[k], v[k], p[k] - hi[k] - inflate);
-        quadratics[k + 3] = (0.5 * -g[k], -v[k], -p[k] + lo[k] - inflate);
-    }
-    earliest_within(quadratics.iter().copied(), 6, range)
-}
-
-/// The earliest τ ≥ `from` at which every one of the `count` quadratics `c + b τ + a τ²`
-/// (given as `(a, b, c)`) is at most zero, or infinity; or any τ beyond `until` once the
-/// answer is known to lie beyond it.
-fn earliest_within(
-    quadratics: impl Iterator<Item = (f64, f64, f64)> + Clone,
-    count: usize,
-    (from, until): (f64, f64),
-) -> f64 {
+    // The rounds of `earliest_inside_from`, begun at the first plane.
     let mut t = from;
-    // Round and round the planes until every plane since the last that moved `t` holds it.
+    let mut at = path.at(t).to_array();
     let mut holding = 0;
-    for (a, b, c) in quadratics.cycle() {
-        let next = next_inside(a, b, c, t);
+    let mut plane = 0;
+    while holding < 6 {
+        let (k, high) = if plane < 3 {
+            (plane, true)
+        } else {
+            (plane - 3, false)
+        };
+        plane = if plane == 5 { 0 } else { plane + 1 };
+        holding += 1;
+        let outside = if high {
+            at[k] - hi[k] - inflate
+        } else {
+            -at[k] + lo[k] - inflate
+        };
+        if outside <= 0.0 {
+            continue;
+        }
+        let next = if high {
+            next_inside(0.5 * g[k], v[k], p[k] - hi[k] - inflate, t)
+        } else {
+            next_inside(0.5 * -g[k], -v[k], -p[k] + lo[k] - inflate, t)
+        };
         if next > t {
             t = next;
-            holding = 0;
             if t > until {
                 return t;
             }
-        }
-        holding += 1;
-        if holding >= count {
-            return t;
+            at = path.at(t).to_array();
+            holding = 1;
         }
     }
     t
