@@ -66,6 +66,10 @@ impl StepClock {
 /// the grid, without the grid's cells.
 const FEW_CONTAINERS: usize = 8;
 
+/// A new path is tried against the enclosing box of a container whose regions have more
+/// planes than this in all before their own rounds (`step_reaching`).
+const BOX_FIRST_FROM_PLANES: usize = 64;
+
 /// Positions computed in different frames and by different sums agree to about 1e-15 of their
 /// size; a region's planes are pushed out by this fraction of the distances involved, beyond
 /// the chord's sag, so that rounding cannot hide a crossing.
@@ -96,6 +100,27 @@ fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f
     (path, t)
 }
 
+/// Whether `hull`'s regions have at most `BOX_FIRST_FROM_PLANES` planes in all.
+fn few_planes(hull: &Hull) -> bool {
+    let mut planes = 0;
+    for r in 0..hull.regions() {
+        planes += hull.region(r).len();
+        if planes > BOX_FIRST_FROM_PLANES {
+            return false;
+        }
+    }
+    true
+}
+
+/// τ since world time `t` at the start of the step after `bound` (infinite for `NEVER`).
+fn until_after(t: f64, clock: StepClock, physics: &Physics, bound: u64) -> f64 {
+    if bound == NEVER {
+        f64::INFINITY
+    } else {
+        clock.start - t + (bound - clock.step) as f64 * physics.dt + physics.dt
+    }
+}
+
 /// When `path` (from world time `t`) can first enter the box `lo..hi` grown by `inflate`,
 /// from `clock`'s step on: the time τ since `t`, and τ at the start of the step after `bound`
 /// (beyond which nothing found matters; infinite for `NEVER`).
@@ -107,11 +132,7 @@ fn box_entry(
     physics: &Physics,
     bound: u64,
 ) -> (f64, f64) {
-    let until = if bound == NEVER {
-        f64::INFINITY
-    } else {
-        clock.start - t + (bound - clock.step) as f64 * physics.dt + physics.dt
-    };
+    let until = until_after(t, clock, physics, bound);
     (
         earliest_inside_box(path, (lo, hi), inflate, (0.0, until)),
         until,
@@ -141,10 +162,13 @@ fn step_entering_box(
 
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
 /// `container`'s regions at its current pose, or any step from `bound` on when it cannot
-/// before `bound`. The container's enclosing box is tried first: most paths never enter it.
-/// `deciding` holds, by region, the plane that decided the last path's time there: a stream
-/// meets a region through the same plane path after path, and the rounds begun at that plane
-/// end after one pass over the others (the same time from any plane).
+/// before `bound`. The enclosing box of a container with many planes is tried first: most
+/// paths never enter it, and its 6 planes turn them away for less. With a few planes, the
+/// regions are searched from the path's start: the box would only move their search on from
+/// where it starts, to the same time (or, by rounding, a later one), for about as much work as
+/// the regions' rounds themselves. `deciding` holds, by region, the plane that decided the last
+/// path's time there: a stream meets a region through the same plane path after path, and the
+/// rounds begun at that plane end after one pass over the others (the same time from any plane).
 fn step_reaching(
     (container, hull, deciding): (&Container, &Hull, &mut Vec<u32>),
     path: &Parabola,
@@ -161,7 +185,11 @@ fn step_reaching(
         sphere.center + DVec3::splat(sphere.radius),
     );
     let inflate = sag(physics) + ROUNDING * (size(sphere.center) + size(path.p));
-    let (enters_box, until) = box_entry(path, t, (enclosing_box, inflate), clock, physics, bound);
+    let (enters_box, until) = if few_planes(hull) {
+        (0.0, until_after(t, clock, physics, bound))
+    } else {
+        box_entry(path, t, (enclosing_box, inflate), clock, physics, bound)
+    };
     if enters_box > until {
         return step_at(enters_box).max(bound);
     }
