@@ -180,14 +180,14 @@ fn step_reaching(
     let dt = physics.dt;
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
     let sphere = container.derived.sphere;
-    let enclosing_box = (
-        sphere.center - DVec3::splat(sphere.radius),
-        sphere.center + DVec3::splat(sphere.radius),
-    );
     let inflate = sag(physics) + ROUNDING * (size(sphere.center) + size(path.p));
     let (enters_box, until) = if few_planes(hull) {
         (0.0, until_after(t, clock, physics, bound))
     } else {
+        let enclosing_box = (
+            sphere.center - DVec3::splat(sphere.radius),
+            sphere.center + DVec3::splat(sphere.radius),
+        );
         box_entry(path, t, (enclosing_box, inflate), clock, physics, bound)
     };
     if enters_box > until {
