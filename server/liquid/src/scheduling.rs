@@ -36,7 +36,7 @@ use crate::flight::Flight;
 use crate::hull::Hull;
 use crate::moved_candidates::Skin;
 use crate::parabola_reach::{
-    NEVER, Parabola, earliest_below, earliest_inside, earliest_inside_box, ground_plane_range,
+    NEVER, Parabola, earliest_below, earliest_inside_box, earliest_inside_from, ground_plane_range,
     leaves_column, range_along, step_of,
 };
 use crate::physics::Physics;
@@ -65,6 +65,10 @@ impl StepClock {
 /// Scenes with up to this many containers test a new path against each container's box in
 /// the grid, without the grid's cells.
 const FEW_CONTAINERS: usize = 8;
+
+/// A new path is tried against the enclosing box of a container whose regions have more
+/// planes than this in all before their own rounds (`step_reaching`).
+const BOX_FIRST_FROM_PLANES: usize = 64;
 
 /// Positions computed in different frames and by different sums agree to about 1e-15 of their
 /// size; a region's planes are pushed out by this fraction of the distances involved, beyond
@@ -96,6 +100,27 @@ fn path_of(flight: &Flight, i: usize, from: f64, gravity: DVec3) -> (Parabola, f
     (path, t)
 }
 
+/// Whether `hull`'s regions have at most `BOX_FIRST_FROM_PLANES` planes in all.
+fn few_planes(hull: &Hull) -> bool {
+    let mut planes = 0;
+    for r in 0..hull.regions() {
+        planes += hull.region(r).len();
+        if planes > BOX_FIRST_FROM_PLANES {
+            return false;
+        }
+    }
+    true
+}
+
+/// τ since world time `t` at the start of the step after `bound` (infinite for `NEVER`).
+fn until_after(t: f64, clock: StepClock, physics: &Physics, bound: u64) -> f64 {
+    if bound == NEVER {
+        f64::INFINITY
+    } else {
+        clock.start - t + (bound - clock.step) as f64 * physics.dt + physics.dt
+    }
+}
+
 /// When `path` (from world time `t`) can first enter the box `lo..hi` grown by `inflate`,
 /// from `clock`'s step on: the time τ since `t`, and τ at the start of the step after `bound`
 /// (beyond which nothing found matters; infinite for `NEVER`).
@@ -107,11 +132,7 @@ fn box_entry(
     physics: &Physics,
     bound: u64,
 ) -> (f64, f64) {
-    let until = if bound == NEVER {
-        f64::INFINITY
-    } else {
-        clock.start - t + (bound - clock.step) as f64 * physics.dt + physics.dt
-    };
+    let until = until_after(t, clock, physics, bound);
     (
         earliest_inside_box(path, (lo, hi), inflate, (0.0, until)),
         until,
@@ -141,10 +162,15 @@ fn step_entering_box(
 
 /// The first step, from `clock`'s, in which `path` (from world time `t`) can strike
 /// `container`'s regions at its current pose, or any step from `bound` on when it cannot
-/// before `bound`. The container's enclosing box is tried first: most paths never enter it.
+/// before `bound`. The enclosing box of a container with many planes is tried first: most
+/// paths never enter it, and its 6 planes turn them away for less. With a few planes, the
+/// regions are searched from the path's start: the box would only move their search on from
+/// where it starts, to the same time (or, by rounding, a later one), for about as much work as
+/// the regions' rounds themselves. `deciding` holds, by region, the plane that decided the last
+/// path's time there: a stream meets a region through the same plane path after path, and the
+/// rounds begun at that plane end after one pass over the others (the same time from any plane).
 fn step_reaching(
-    container: &Container,
-    hull: &Hull,
+    (container, hull, deciding): (&Container, &Hull, &mut Vec<u32>),
     path: &Parabola,
     t: f64,
     clock: StepClock,
@@ -154,12 +180,16 @@ fn step_reaching(
     let dt = physics.dt;
     let step_at = |tau: f64| step_of(t + tau, clock.step, clock.start, dt);
     let sphere = container.derived.sphere;
-    let enclosing_box = (
-        sphere.center - DVec3::splat(sphere.radius),
-        sphere.center + DVec3::splat(sphere.radius),
-    );
     let inflate = sag(physics) + ROUNDING * (size(sphere.center) + size(path.p));
-    let (enters_box, until) = box_entry(path, t, (enclosing_box, inflate), clock, physics, bound);
+    let (enters_box, until) = if few_planes(hull) {
+        (0.0, until_after(t, clock, physics, bound))
+    } else {
+        let enclosing_box = (
+            sphere.center - DVec3::splat(sphere.radius),
+            sphere.center + DVec3::splat(sphere.radius),
+        );
+        box_entry(path, t, (enclosing_box, inflate), clock, physics, bound)
+    };
     if enters_box > until {
         return step_at(enters_box).max(bound);
     }
@@ -179,14 +209,19 @@ fn step_reaching(
         }
     };
     let inflate = inflate + ROUNDING * size(local.p);
+    if deciding.len() < hull.regions() {
+        deciding.resize(hull.regions(), 0);
+    }
     let mut first = NEVER;
-    for r in 0..hull.regions() {
-        let tau = earliest_inside(
+    for (r, plane) in deciding.iter_mut().enumerate().take(hull.regions()) {
+        let (tau, decided) = earliest_inside_from(
             &local,
-            hull.region(r).iter().copied(),
+            hull.region(r),
+            *plane as usize,
             inflate,
             (enters_box, until),
         );
+        *plane = decided as u32;
         first = first.min(step_at(tau));
     }
     first
@@ -276,12 +311,17 @@ pub(crate) fn schedule(
     }
     // Nothing comes before the step it is due in already.
     if due > clock.step {
+        if flight.deciding_planes.len() < containers.len() {
+            flight
+                .deciding_planes
+                .resize_with(containers.len(), Vec::new);
+        }
         let skins = &flight.skins;
+        let deciding_planes = &mut flight.deciding_planes;
         let mut reach = |c: usize| {
             if !skins.has_skin(c) {
                 due = due.min(step_reaching(
-                    &containers[c],
-                    &hulls[c],
+                    (&containers[c], &hulls[c], &mut deciding_planes[c]),
                     &path,
                     t,
                     clock,
