@@ -285,8 +285,8 @@ impl Sum for Nothing {
 }
 
 /// One streaming pass at one rise: Σ φ w, Σ φ u and the first two derivatives of Σ φ u, and
-/// the piece around the rise (narrowed only by the faces of the runs it cuts and the bounds
-/// of the runs above: a piece within the true one), summed run by run.
+/// the piece around the rise (narrowed by the faces of the runs it cuts and the bounds of the
+/// runs below and above: a piece within the true one), summed run by run.
 #[derive(Clone, Copy, Debug)]
 struct Pass {
     rise: f64,
@@ -329,6 +329,8 @@ impl Sum for Pass {
         if self.rise >= run.hi {
             self.sw += run.w;
             self.su += run.u;
+            // Its bound is at or above every height in it: the piece stays within the true one.
+            self.floor = max(self.floor, run.hi);
             false
         } else if self.rise < run.lo {
             self.ceiling = min(self.ceiling, run.lo);
@@ -509,5 +511,43 @@ impl OrientationCache {
     /// Orientations prepared into this cache so far.
     pub fn passes(&self) -> u64 {
         self.0.lock().map_or(0, |o| o.passes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::lathe;
+    use glam::DQuat;
+
+    /// The piece a pass reports holds no vertex height strictly inside it, runs wholly below
+    /// the rise included: on it the volume is exactly the pass's cubic.
+    #[test]
+    fn a_passs_piece_holds_no_vertex_height_inside_it() {
+        let cup = lathe(&[(0.035, 0.0), (0.04, 0.03), (0.043, 0.1)], 300).unwrap();
+        let mesh = cup.face_mesh();
+        let mut orientation = Orientation::default();
+        for k in 0..40 {
+            let (a, b) = (0.13 * f64::from(k), 0.41 * f64::from(k));
+            let up = DQuat::from_euler(glam::EulerRot::XZY, a, b, 0.0) * DVec3::Y;
+            let extent = cup.extent(up);
+            orientation.prepare(&mesh, extent, up, [f64::NAN; FORESEEN]);
+            let heights: Vec<f64> = cup
+                .vertices
+                .iter()
+                .map(|v| up.dot(*v - extent.lowest))
+                .collect();
+            for j in 1..400 {
+                let rise = (extent.hi - extent.lo) * (f64::from(j) / 400.0 + 1e-9);
+                let (floor, ceiling) = orientation.measure(&mesh, rise).piece;
+                assert!(floor <= rise && rise <= ceiling, "{up} {rise}");
+                for &h in &heights {
+                    assert!(
+                        !(floor < h && h < ceiling),
+                        "{up} rise {rise}: {h} in {floor}..{ceiling}"
+                    );
+                }
+            }
+        }
     }
 }
