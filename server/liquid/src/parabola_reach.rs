@@ -63,7 +63,7 @@ fn next_inside(a: f64, b: f64, c: f64, from: f64) -> f64 {
 /// plane can move the answer on past at most two of its roots, so this ends after at most
 /// 2·planes + 1 rounds. The rounds begin at plane `first` (any index: one past the planes
 /// begins at the first).
-/// Where the answer is is the same from any plane; begun at the plane that will decide it, the
+/// The answer is the same from any plane to rounding (each an early bound); begun at the plane that will decide it, the
 /// rounds end one pass over the others later (begun elsewhere, the planes before the deciding
 /// one are passed once before it and once after). A stream of particles meets a container's
 /// region through the same plane particle after particle, so the caller keeps that plane.

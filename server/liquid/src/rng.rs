@@ -42,7 +42,7 @@ impl SplitMix64 {
         loop {
             let bits = self.next_u64();
             let layer = (bits & 0xff) as usize;
-            // Uniform in (-1, 1) from the high 52 bits: [1, 2) by the exponent, then stretched.
+            // Uniform in [-1, 1) from the high 52 bits: [1, 2) by the exponent, then stretched.
             let u = 2.0 * f64::from_bits((bits >> 12) | 0x3ff0_0000_0000_0000) - 3.0;
             let point = u * x[layer];
             if point.abs() < x[layer + 1] {
