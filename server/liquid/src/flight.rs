@@ -19,12 +19,12 @@ use glam::DVec3;
 /// 2,000 s of free fall). `World::set_max_particles` lowers it (tests reach it that way).
 pub const MAX_PARTICLES: usize = 2_000_000;
 
-/// Which particles a step tests.
 /// From this many particles in flight on, a step reads its particles' entries ahead
 /// (`Flight::preload_touched`): about 2.5 MB of store, queue and filing, more than a core's
 /// own caches hold.
 const PRELOAD_FROM: usize = 16_384;
 
+/// Which particles a step tests.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ParticleCheck {
     /// Those due in the step and those near a container that moved in it (the world's way).
@@ -64,7 +64,7 @@ pub(crate) struct Flight {
     pub skins: Skins,
     /// By container and region, the plane that last decided when a new path can enter the
     /// region (`scheduling` begins the next path's rounds there): only where the rounds
-    /// begin, so any value gives the same answer.
+    /// begin, so any value gives the same time to rounding (each an early bound).
     pub deciding_planes: Vec<Vec<u32>>,
     /// Particles from this index on were spawned since the last scheduling.
     pub unscheduled_from: usize,
@@ -72,8 +72,11 @@ pub(crate) struct Flight {
 
 impl Flight {
     /// `column` is the side (m) of the columns paths are filed under: about a container's
-    /// size, so that a moved container looks at a few.
-    pub(crate) fn new(column: f64) -> Flight {
+    /// size, so that a moved container looks at a few. `regions` holds each container's count
+    /// of convex regions: the skins and the deciding planes are sized here, not in a step.
+    pub(crate) fn new(column: f64, regions: &[usize]) -> Flight {
+        let mut skins = Skins::default();
+        skins.size_for(regions.len());
         Flight {
             particles: Particles::with_capacity(4096),
             mixes: MixTable::default(),
@@ -88,8 +91,8 @@ impl Flight {
             column,
             touched: Vec::with_capacity(1024),
             candidates: Vec::with_capacity(1024),
-            skins: Skins::default(),
-            deciding_planes: Vec::new(),
+            skins,
+            deciding_planes: regions.iter().map(|&n| vec![0; n]).collect(),
             unscheduled_from: 0,
         }
     }

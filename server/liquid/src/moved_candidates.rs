@@ -84,6 +84,13 @@ impl Skins {
         }
     }
 
+    /// Drops every skin: the next move of each container grows a new one.
+    pub(crate) fn clear(&mut self) {
+        for c in self.active.drain(..) {
+            self.boxes[c as usize] = None;
+        }
+    }
+
     /// Whether container `c` has a skin (then the skin, not its pose, bounds the particles'
     /// events).
     pub(crate) fn has_skin(&self, c: usize) -> bool {

@@ -168,7 +168,8 @@ fn step_entering_box(
 /// where it starts, to the same time (or, by rounding, a later one), for about as much work as
 /// the regions' rounds themselves. `deciding` holds, by region, the plane that decided the last
 /// path's time there: a stream meets a region through the same plane path after path, and the
-/// rounds begun at that plane end after one pass over the others (the same time from any plane).
+/// rounds begun at that plane end after one pass over the others (the same time from any plane,
+/// to rounding).
 fn step_reaching(
     (container, hull, deciding): (&Container, &Hull, &mut Vec<u32>),
     path: &Parabola,
@@ -209,9 +210,6 @@ fn step_reaching(
         }
     };
     let inflate = inflate + ROUNDING * size(local.p);
-    if deciding.len() < hull.regions() {
-        deciding.resize(hull.regions(), 0);
-    }
     let mut first = NEVER;
     for (r, plane) in deciding.iter_mut().enumerate().take(hull.regions()) {
         let (tau, decided) = earliest_inside_from(
@@ -311,11 +309,6 @@ pub(crate) fn schedule(
     }
     // Nothing comes before the step it is due in already.
     if due > clock.step {
-        if flight.deciding_planes.len() < containers.len() {
-            flight
-                .deciding_planes
-                .resize_with(containers.len(), Vec::new);
-        }
         let skins = &flight.skins;
         let deciding_planes = &mut flight.deciding_planes;
         let mut reach = |c: usize| {

@@ -127,7 +127,8 @@ impl World {
             initial_by_species.add_all(&container.contents());
         }
         let count = containers.len();
-        let hulls = containers.iter().map(|c| Hull::of(&c.regions)).collect();
+        let hulls: Vec<Hull> = containers.iter().map(|c| Hull::of(&c.regions)).collect();
+        let regions: Vec<usize> = hulls.iter().map(Hull::regions).collect();
         let column = track_column(&containers);
         let mut world = World {
             physics: Physics {
@@ -143,7 +144,7 @@ impl World {
             steps: 0,
             containers,
             sources,
-            flight: Flight::new(column),
+            flight: Flight::new(column, &regions),
             rng: SplitMix64::new(scene.seed),
             counts: Counts::default(),
             initial_ml,
@@ -295,6 +296,11 @@ impl World {
     /// `ParticleCheck::EveryParticle` tests every one (the direct check, for tests and
     /// benchmarks). The world does the same either way, event for event.
     pub fn set_particle_check(&mut self, check: ParticleCheck) {
+        // Skins follow their containers only in `Events` steps: one kept across steps of the
+        // other check could stand where its container no longer is.
+        if check != self.check {
+            self.flight.skins.clear();
+        }
         self.check = check;
     }
 

@@ -262,7 +262,21 @@ fn compare(
     scene: &Scene,
     bound: Option<usize>,
     steps: u64,
+    poses: impl FnMut(u64, &World) -> Vec<(usize, Pose)>,
+) -> (StepReport, StepReport) {
+    compare_switching(name, scene, (bound, steps), poses, |_| {
+        ParticleCheck::Events
+    })
+}
+
+/// [`compare`], the first world's check in each step from `check` (the other's is always
+/// the direct one).
+fn compare_switching(
+    name: &str,
+    scene: &Scene,
+    (bound, steps): (Option<usize>, u64),
     mut poses: impl FnMut(u64, &World) -> Vec<(usize, Pose)>,
+    check: impl Fn(u64) -> ParticleCheck,
 ) -> (StepReport, StepReport) {
     let mut events_world = World::new(scene).expect("random scenes are valid");
     let mut direct = World::new(scene).expect("random scenes are valid");
@@ -272,6 +286,7 @@ fn compare(
         direct.set_max_particles(bound);
     }
     for step in 0..steps {
+        events_world.set_particle_check(check(step));
         for (c, pose) in poses(step, &events_world) {
             events_world.set_pose(c, pose).expect("movable");
             direct.set_pose(c, pose).expect("movable");
@@ -421,6 +436,33 @@ proptest! {
             vec![(0, carried.pose(step))]
         });
         prop_assert!(events.particles_touched > 0);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// The same, the event-driven world switched to the direct check and back now and then
+    /// while the container is carried: a skin left from before a switch must not stand where
+    /// the container no longer is.
+    #[test]
+    fn a_world_switched_between_checks_while_carrying_matches_the_direct_check(
+        seed in any::<u64>()
+    ) {
+        let mut dice = Dice(seed);
+        let (scene, carried) = carried_scene(&mut dice);
+        // Long enough under the direct check to leave a skin of 32 steps' motion and stop.
+        let direct_for = 30 + dice.below(90) as u64;
+        let period = direct_for + 10 + dice.below(60) as u64;
+        let check = |step: u64| {
+            if step % period < direct_for {
+                ParticleCheck::EveryParticle
+            } else {
+                ParticleCheck::Events
+            }
+        };
+        let name = format!("carried and switched, seed {seed}");
+        compare_switching(&name, &scene, (None, 800), |step, _| vec![(0, carried.pose(step))], check);
     }
 }
 
