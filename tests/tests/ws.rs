@@ -174,6 +174,14 @@ async fn a_controllers_pose_reaches_the_world() {
     assert_eq!(http.status, 409, "{}", http.body);
 
     send(&mut ws, json!({"type": "release", "container": "cup"})).await;
+    // Two sockets' messages reach the world in no set order: the grab must come after the
+    // release, or it is refused as above.
+    eventually("the release", 5, || async {
+        server.container("cup").await["holder"]
+            .is_null()
+            .then_some(())
+    })
+    .await;
     send(&mut other, json!({"type": "grab", "container": "cup"})).await;
     send(&mut other, json!({"type": "pose", "container": "cup", "position": [0.1, 0.0, 0.0], "orientation": [0, 0, 0, 1]})).await;
     send(
