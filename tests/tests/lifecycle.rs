@@ -153,8 +153,9 @@ async fn a_stall_drops_steps_instead_of_spiralling() {
     let answered = asked.elapsed();
     let dropped = after["report"]["steps_dropped"].as_u64().unwrap() - dropped_before;
     let stall_steps = (STALL.as_secs_f64() * RATE) as u64;
+    // A step of rounding: the step under way when the signal came counts on either side.
     assert!(
-        dropped >= stall_steps - MAX_CATCH_UP,
+        dropped + 1 >= stall_steps - MAX_CATCH_UP,
         "the stall's {stall_steps} steps less the catch-up dropped, got {dropped}"
     );
     let metrics = server.get("/metrics").await.body;
